@@ -6,6 +6,8 @@ builtin (`TimeoutError`, `OSError`, `ValueError`) where that is what it means.
 
 from __future__ import annotations
 
+import enum
+
 
 class RobotError(Exception):
     """Root of every error this project raises on purpose."""
@@ -51,5 +53,52 @@ class ProtocolError(DeviceError, ValueError):
     """A device answered with something the protocol does not allow."""
 
 
+class StopReason(enum.Enum):
+    """Why the motors were stopped: a code to branch on, never a sentence to parse.
+
+    The value is the summary's `exit_reason` word for the stops that end a
+    run with a `SafetyStop`; `label` is the human-readable text recorded in
+    the loop's `stop_reasons`.
+    """
+
+    CAMERA_STALE = "camera-stale"
+    BASE_STALE = "base-stale"
+    OVERRUN = "overrun"
+    STALL = "stall"
+    EXCEPTION = "exception"
+    OBSERVER = "observer"
+    NON_FINITE = "non-finite"
+    INTERRUPT = "interrupted"
+    SIGNAL = "signal"
+    SAFETY_NET = "safety-net"
+    OTHER = "safety-stop"
+
+    @property
+    def label(self) -> str:
+        return _LABELS[self]
+
+
+_LABELS = {
+    StopReason.CAMERA_STALE: "camera stale",
+    StopReason.BASE_STALE: "base stale",
+    StopReason.OVERRUN: "overrun",
+    StopReason.STALL: "stall",
+    StopReason.EXCEPTION: "exception",
+    StopReason.OBSERVER: "observer raised",
+    StopReason.NON_FINITE: "non-finite command",
+    StopReason.INTERRUPT: "interrupted",
+    StopReason.SIGNAL: "signal",
+    StopReason.SAFETY_NET: "safety net",
+    StopReason.OTHER: "safety stop",
+}
+
+
 class SafetyStop(RobotError):
-    """The loop stopped the motors on purpose (stale camera, silent base, overrun policy)."""
+    """The loop stopped the motors on purpose (stale camera, silent base, overrun policy).
+
+    `reason` says why as a `StopReason`; the message is for people.
+    """
+
+    def __init__(self, message: str, reason: StopReason = StopReason.OTHER) -> None:
+        super().__init__(message)
+        self.reason = reason

@@ -103,8 +103,9 @@ class Robot:
     def make_loop(self, observers: list[Callable] | None = None) -> Loop:
         lc = self.config.loop
         limits = LoopLimits(1.0 / lc.rate, lc.camera_timeout, lc.base_timeout, lc.startup_grace, lc.overrun_limit)
+        # the robot's clock times the freshness checks: in lockstep simulation a slow tick costs no world time
         return Loop(self.camera, self.base, self.perception, self.behaviour, limits, self.pantilt, observers,
-                    speaker=self.speaker)
+                    speaker=self.speaker, clock=self.clock.now)
 
     def __enter__(self) -> "Robot":
         self.open()

@@ -111,7 +111,8 @@ class LoopConfig:
     base_timeout: float = spec(0.5, gt=0.0, le=30.0, unit="s", doc="stop when the base has not reported for this long")
     startup_grace: float = spec(3.0, ge=0.0, le=60.0, unit="s", doc="time allowed for the first frame")
     stall_timeout: float = spec(0.5, gt=0.0, le=30.0, unit="s", doc="real robot: a watchdog stops the base when a tick takes this long")
-    overrun_limit: int = spec(0, ge=0, doc="stop the run after this many consecutive overruns (0 = only count them)")
+    overrun_limit: int = spec(3, ge=0, doc="stop the run after this many consecutive overruns (0 = only count "
+                                         "them); an overrunning tick always sends stop instead of its command")
 
 
 @dataclass

@@ -1,10 +1,27 @@
 """The control loop: one fixed-rate tick reading the newest frame and base state, deciding, commanding.
 
-Safety is the loop's first job. Stop is sent first on any exception, on a
-stale camera (no new frame for `camera_timeout`), on a base that stops
-reporting (`base_timeout`), and, on a real robot, by a watchdog thread when
-a tick stalls. The loop holds no globals and never sleeps itself: the
-runner (real time or lockstep simulation) decides when `tick()` is called.
+Safety is the loop's first job: no command goes to the motors unless every
+input it was computed from is fresh at the moment it is sent.
+
+- Stop is sent first on any exception in the tick or in one of its
+  observers, on a stale camera (no new frame for `camera_timeout`), on a
+  base that stops reporting (`base_timeout`, checked immediately before the
+  command is sent, against a state read after perception), and, on a real
+  robot, by a watchdog thread when a tick stalls.
+- Every emergency stop sets a halted latch: until a camera frame AND a base
+  report newer than the stop arrive, ticks send stop and nothing else, so a
+  tick that was stuck while the watchdog stopped the base cannot undo the
+  stop with a command computed before it.
+- Overrun policy: a tick whose inputs are older than one period by the time
+  its command would go out does not send it; it sends stop instead. After
+  `overrun_limit` overrunning ticks in a row the loop stops the robot for
+  good (`SafetyStop`, reason `OVERRUN`).
+
+Time: `now` (the tick's time) and `clock` (the robot's clock, read again
+before sending) are the same time line; a bare `Loop` without a clock
+measures its own elapsed time with `perf_counter`. The loop holds no
+globals and never sleeps itself: the runner (real time or lockstep
+simulation) decides when `tick()` is called.
 """
 
 from __future__ import annotations
@@ -18,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 from behaviours.types import Behaviour, Command, STOP
-from drivers.errors import SafetyStop
+from drivers.errors import SafetyStop, StopReason
 from drivers.interfaces import DriveBase, FrameSource, PanTilt, Speaker
 from drivers.types import BaseState, Frame
 from vision.types import Percept
@@ -31,9 +48,17 @@ class Perception(Protocol):
                 camera_moving: bool = False, depth=None, seq: int = -1) -> Percept: ...
 
 
+class NonFiniteCommand(ValueError):
+    """The behaviour returned NaN or infinity: the loop stops and raises this rather than send it."""
+
+
 @dataclass
 class TickRecord:
-    """What one tick saw and did, for telemetry and the summary."""
+    """What one tick saw and did, for telemetry and the summary.
+
+    `command` is what the behaviour decided; `held` says why it was not sent
+    (stop went out instead), None when it was sent.
+    """
 
     now: float
     state_name: str
@@ -43,6 +68,7 @@ class TickRecord:
     compute_s: float
     overrun: bool
     frame: Frame | None = None
+    held: StopReason | None = None
 
 
 @dataclass
@@ -51,7 +77,7 @@ class LoopLimits:
     camera_timeout: float
     base_timeout: float
     startup_grace: float
-    overrun_limit: int = 0
+    overrun_limit: int = 3
 
 
 @dataclass
@@ -64,6 +90,16 @@ class LoopStats:
     compute_total_s: float = 0.0
     stop_reasons: list[str] = field(default_factory=list)
     stop_times: list[float] = field(default_factory=list)
+    stop_codes: list[StopReason] = field(default_factory=list)
+    withheld: int = 0  # ticks whose command was not sent (halted, or inputs older than a period)
+
+
+def _exception_code(exc: BaseException) -> StopReason:
+    if isinstance(exc, NonFiniteCommand):
+        return StopReason.NON_FINITE
+    if isinstance(exc, KeyboardInterrupt):
+        return StopReason.INTERRUPT
+    return StopReason.EXCEPTION
 
 
 class Loop:
@@ -72,7 +108,8 @@ class Loop:
     def __init__(self, camera: FrameSource, base: DriveBase, perception: Perception, behaviour: Behaviour,
                  limits: LoopLimits, pantilt: PanTilt | None = None,
                  observers: list[Callable[[TickRecord], None]] | None = None,
-                 perf_counter: Callable[[], float] = time.perf_counter, speaker: Speaker | None = None) -> None:
+                 perf_counter: Callable[[], float] = time.perf_counter, speaker: Speaker | None = None,
+                 clock: Callable[[], float] | None = None) -> None:
         self.camera = camera
         self.speaker = speaker
         self.base = base
@@ -83,16 +120,42 @@ class Loop:
         self.observers = list(observers or [])
         self.stats = LoopStats()
         self._perf = perf_counter
+        self._clock = clock
         self._start: float | None = None
         self._last_seq = -1
         self._last_percept: Percept | None = None
         self._last_frame_time: float | None = None
         self._now = 0.0
+        self._t0 = self._perf()
         self.last_tick_wall = self._perf()
+        # the halted latch: set by every emergency stop (from any thread), cleared by fresh inputs
+        self._latch = threading.Lock()
+        self._halt_time: float | None = None
+        self._halt_seq = -1
+        self._halt_gen = 0
 
-    def emergency_stop(self, reason: str, now: float | None = None) -> None:
-        """Stop the base (and head) before anything else; never raises."""
-        self.stats.stop_reasons.append(reason)
+    def time(self) -> float:
+        """The robot's time now: the injected clock, or the tick's time plus what the loop itself has used since."""
+        if self._clock is not None:
+            return self._clock()
+        return self._now + (self._perf() - self._t0)
+
+    @property
+    def halted(self) -> bool:
+        """True while the latch holds: only stop is sent until fresh inputs arrive."""
+        return self._halt_time is not None
+
+    def emergency_stop(self, reason: StopReason | str, detail: str = "", now: float | None = None) -> None:
+        """Latch halted, then stop the base (and head) before anything else; never raises. Safe from any thread."""
+        if isinstance(reason, str):  # a caller's own words: kept as the text, coded OTHER
+            reason, detail = StopReason.OTHER, detail or reason
+        t_halt = self.time()
+        with self._latch:
+            self._halt_time = t_halt if self._halt_time is None else max(self._halt_time, t_halt)
+            self._halt_seq = self._last_seq
+            self._halt_gen += 1
+        self.stats.stop_codes.append(reason)
+        self.stats.stop_reasons.append(f"{reason.label}: {detail}" if detail else reason.label)
         self.stats.stop_times.append(self._now if now is None else now)
         for dev in (self.base, self.pantilt):
             if dev is None:
@@ -102,9 +165,27 @@ class Loop:
             except Exception as exc:  # the device may be the thing that died
                 log.error("%s: stop failed during emergency stop (%s)", dev.name, exc)
 
+    def _release_if_fresh(self, frame: Frame | None, state: BaseState) -> bool:
+        """Clear the latch when both a new frame and a base report are newer than the stop; True while still halted."""
+        with self._latch:
+            halt = self._halt_time
+            if halt is None:
+                return False
+            fresh = (frame is not None and frame.seq != self._halt_seq and frame.timestamp > halt
+                     and state.timestamp > halt)
+            if fresh:
+                self._halt_time = None
+                log.info("loop: fresh frame and base report after the stop at %.3f s: moving again", halt)
+            return not fresh
+
     def tick(self, now: float) -> TickRecord:
-        """Run one tick at time `now`. Raises SafetyStop (after stopping) on stale inputs; stops and re-raises on errors."""
+        """Run one tick at time `now`. Raises SafetyStop (after stopping) on stale inputs; stops and re-raises on errors.
+
+        Observers run inside the guard: one that raises stops the robot
+        (reason OBSERVER) before its error propagates.
+        """
         t0 = self._perf()
+        self._t0 = t0
         self._now = now
         if self._start is None:
             self._start = now
@@ -113,10 +194,14 @@ class Loop:
         except SafetyStop:
             raise  # already stopped, with its own reason
         except BaseException as exc:
-            self.emergency_stop(f"{type(exc).__name__}: {exc}")
+            self.emergency_stop(_exception_code(exc), f"{type(exc).__name__}: {exc}")
             raise
         for obs in self.observers:
-            obs(record)
+            try:
+                obs(record)
+            except BaseException as exc:
+                self.emergency_stop(StopReason.OBSERVER, f"{type(exc).__name__}: {exc}")
+                raise
         return record
 
     def _tick(self, now: float, t0: float) -> TickRecord:
@@ -127,15 +212,10 @@ class Loop:
         since = now - (self._last_frame_time if self._last_frame_time is not None else self._start)
         allowed = lim.camera_timeout if self._last_frame_time is not None else max(lim.camera_timeout, lim.startup_grace)
         if since > allowed:
-            self.emergency_stop("camera stale")
+            self.emergency_stop(StopReason.CAMERA_STALE)
             raise SafetyStop(f"{self.camera.name}: no new frame for {since:.2f} s (limit {allowed:.2f} s); "
-                             "motors stopped. Check the camera cable and that nothing else uses the camera.")
-        state = self.base.state()
-        base_age = now - state.timestamp
-        if base_age > max(lim.base_timeout, lim.startup_grace if now - self._start < lim.startup_grace else 0.0):
-            self.emergency_stop("base stale")
-            raise SafetyStop(f"{self.base.name}: no report for {base_age:.2f} s (limit {lim.base_timeout:.2f} s); "
-                             "motors stopped. Check the base's cable and power.")
+                             "motors stopped. Check the camera cable and that nothing else uses the camera.",
+                             StopReason.CAMERA_STALE)
         percept = self._last_percept
         if frame is not None and frame.seq != self._last_seq:
             self._last_seq = frame.seq
@@ -145,10 +225,56 @@ class Loop:
                 percept = dataclasses.replace(percept, pan=frame.pan, tilt=frame.tilt)
             self._last_percept = percept
             self.stats.frames_processed += 1
+        state = self.base.state()  # after perception: the newest report, not one from before a slow frame
         head = self.pantilt.position() if self.pantilt is not None else None
         command = self.behaviour.step(percept, state, now, head)
         if not (math.isfinite(command.v) and math.isfinite(command.w)):
-            raise ValueError(f"behaviour returned a non-finite command {command}")
+            raise NonFiniteCommand(f"behaviour returned a non-finite command {command}")
+        held, late = self._send(now, frame, state, command)
+        compute = self._perf() - t0
+        self.last_tick_wall = self._perf()
+        st = self.stats
+        st.ticks += 1
+        st.compute_total_s += compute
+        st.worst_compute_s = max(st.worst_compute_s, compute)
+        overrun = late or self.time() - now > lim.period
+        if overrun:
+            st.overruns += 1
+            st.consecutive_overruns += 1
+            if lim.overrun_limit and st.consecutive_overruns >= lim.overrun_limit:
+                self.emergency_stop(StopReason.OVERRUN)
+                raise SafetyStop(f"loop: {st.consecutive_overruns} ticks in a row took longer than the "
+                                 f"{lim.period * 1000:.1f} ms period; motors stopped. Lower loop.rate or the "
+                                 "camera resolution.", StopReason.OVERRUN)
+        else:
+            st.consecutive_overruns = 0
+        return TickRecord(now, self.behaviour.state_name, percept, state, command, compute, overrun, frame, held)
+
+    def _send(self, now: float, frame: Frame | None, state: BaseState,
+              command: Command) -> tuple[StopReason | None, bool]:
+        """Send the command if every input is still fresh now; else stop.
+
+        Returns why it was held (None: sent) and whether the tick was late
+        (its inputs older than a period when the command was due to go out).
+        """
+        lim = self.limits
+        t_send = self.time()
+        base_age = t_send - state.timestamp
+        if base_age > max(lim.base_timeout, lim.startup_grace if now - self._start < lim.startup_grace else 0.0):
+            self.emergency_stop(StopReason.BASE_STALE)
+            raise SafetyStop(f"{self.base.name}: no report for {base_age:.2f} s (limit {lim.base_timeout:.2f} s); "
+                             "motors stopped. Check the base's cable and power.", StopReason.BASE_STALE)
+        gen = self._halt_gen
+        held: StopReason | None = None
+        if self._release_if_fresh(frame, state):
+            held = self.stats.stop_codes[-1] if self.stats.stop_codes else StopReason.OTHER  # still halted by it
+        late = t_send - now > lim.period
+        if held is None and late:
+            held = StopReason.OVERRUN  # computed from inputs older than a period: not sent
+        if held is not None:
+            self.stats.withheld += 1
+            self.base.stop()
+            return held, late
         self.base.drive(command.v, command.w)
         if self.pantilt is not None:
             if command.pan is not None or command.tilt is not None:
@@ -157,29 +283,18 @@ class Loop:
                                      cur.tilt if command.tilt is None else command.tilt)
             elif command.pan_rate is not None or command.tilt_rate is not None:
                 self.pantilt.move_rate(command.pan_rate or 0.0, command.tilt_rate or 0.0)
+        if self._halt_gen != gen:  # halted (by the watchdog) while the command went out: it must not stand
+            self.base.stop()
+            if self.pantilt is not None:
+                self.pantilt.stop()
+            self.stats.withheld += 1
+            return StopReason.STALL, late
         if command.say and self.speaker is not None:
             try:
                 self.speaker.say(command.say)
             except Exception as exc:  # a failed phrase must never stop the robot
                 log.warning("%s: could not say %r (%s)", self.speaker.name, command.say, exc)
-        compute = self._perf() - t0
-        self.last_tick_wall = self._perf()
-        st = self.stats
-        st.ticks += 1
-        st.compute_total_s += compute
-        st.worst_compute_s = max(st.worst_compute_s, compute)
-        overrun = compute > lim.period
-        if overrun:
-            st.overruns += 1
-            st.consecutive_overruns += 1
-            if lim.overrun_limit and st.consecutive_overruns >= lim.overrun_limit:
-                self.emergency_stop("overrun")
-                raise SafetyStop(f"loop: {st.consecutive_overruns} ticks in a row took longer than the "
-                                 f"{lim.period * 1000:.1f} ms period; motors stopped. Lower loop.rate or the "
-                                 "camera resolution.")
-        else:
-            st.consecutive_overruns = 0
-        return TickRecord(now, self.behaviour.state_name, percept, state, command, compute, overrun, frame)
+        return None, late
 
 
 class StallWatchdog:
@@ -208,7 +323,7 @@ class StallWatchdog:
             if late > self.timeout and armed:
                 log.error("loop stalled for %.2f s: stopping the base", late)
                 self.fired += 1
-                self.loop.emergency_stop("stall")
+                self.loop.emergency_stop(StopReason.STALL, f"no tick for {late:.2f} s")
                 armed = False
             elif late <= self.timeout:
                 armed = True
@@ -219,4 +334,4 @@ class StallWatchdog:
             self._thread.join(timeout=1.0)
 
 
-__all__ = ["Loop", "LoopLimits", "LoopStats", "StallWatchdog", "TickRecord", "STOP"]
+__all__ = ["Loop", "LoopLimits", "LoopStats", "NonFiniteCommand", "StallWatchdog", "TickRecord", "STOP"]

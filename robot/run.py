@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from drivers.errors import ConfigError, RobotError, SafetyStop
+from drivers.errors import ConfigError, RobotError, SafetyStop, StopReason
 from robot.assemble import Robot, build_robot
 from robot.config import RobotConfig
 from robot.loop import StallWatchdog
@@ -30,6 +30,7 @@ class _Interrupt:
     def __init__(self) -> None:
         self.flag = threading.Event()
         self.signal_name = ""
+        self.reason = StopReason.INTERRUPT
         self._old: dict[int, Any] = {}
 
     def __enter__(self) -> "_Interrupt":
@@ -42,6 +43,7 @@ class _Interrupt:
         if self.flag.is_set():
             raise KeyboardInterrupt
         self.signal_name = signal.Signals(signum).name
+        self.reason = StopReason.INTERRUPT if signum == signal.SIGINT else StopReason.SIGNAL
         self.flag.set()
 
     def __exit__(self, *exc: Any) -> None:
@@ -108,11 +110,11 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
                 reason = _run_real(robot, loop, duration, intr)
         except SafetyStop as exc:
             _stop_once(loop, robot, exc)
-            reason, exit_code = _reason_of(exc), 3
+            reason, exit_code = exc.reason.value, 3
             log.error("%s", exc)
             print(f"safety stop: {exc}", file=status_stream)
-        except KeyboardInterrupt:
-            loop.emergency_stop("interrupted", robot.clock.now())
+        except KeyboardInterrupt as exc:
+            _stop_once(loop, robot, exc)
             reason = "interrupted"
         except RobotError as exc:
             _stop_once(loop, robot, exc)
@@ -146,8 +148,9 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
     }
     if exit_code not in (0, 130) and robot.runner is not None and not robot.runner.realtime:
         extra["halted_after_s"] = halted
-    extra["emergency_stops"] = [{"time": round(t - sim_t0[0], 4), "reason": r}
-                                for t, r in zip(loop.stats.stop_times, loop.stats.stop_reasons)]
+    extra["emergency_stops"] = [{"time": round(t - sim_t0[0], 4), "reason": r, "code": c.value}
+                                for t, r, c in zip(loop.stats.stop_times, loop.stats.stop_reasons,
+                                                   loop.stats.stop_codes)]
     if stops is not None:
         extra["stop_latency_s"] = stops.worst
         extra["obstacle_stops"] = len(stops.latencies)
@@ -171,7 +174,19 @@ def _stop_once(loop, robot: Robot, exc: BaseException) -> None:
     if loop.stats.stop_reasons and loop._now == robot.clock.now():
         robot.stop_motion()  # the loop stopped in this tick; stop again in case that stop was lost
         return
-    loop.emergency_stop(f"{type(exc).__name__}: {exc}", robot.clock.now())
+    if isinstance(exc, SafetyStop):
+        code = exc.reason
+    elif isinstance(exc, KeyboardInterrupt):
+        code = StopReason.INTERRUPT
+    else:
+        code = StopReason.EXCEPTION
+    loop.emergency_stop(code, f"{type(exc).__name__}: {exc}" if str(exc) else "", robot.clock.now())
+
+
+def _interrupted(loop, robot: Robot, intr: _Interrupt) -> str:
+    """Ctrl-C or SIGTERM seen between ticks: stop first (recorded), then end the run."""
+    loop.emergency_stop(intr.reason, intr.signal_name, robot.clock.now())
+    return "interrupted"
 
 
 def _settle_after_stop(robot: Robot, limit: float = 5.0) -> float | None:
@@ -197,17 +212,6 @@ def _settle_after_stop(robot: Robot, limit: float = 5.0) -> float | None:
     return None
 
 
-def _reason_of(exc: SafetyStop) -> str:
-    text = str(exc)
-    if "no new frame" in text:
-        return "camera-stale"
-    if "no report" in text:
-        return "base-stale"
-    if "in a row" in text:
-        return "overrun"
-    return "safety-stop"
-
-
 def _run_sim(robot: Robot, loop, duration: float | None, intr: _Interrupt, realtime: bool) -> str:
     runner, clock = robot.runner, robot.clock
     if runner.realtime:  # real hardware in the mix: ticks paced on the real clock, the world stepped between
@@ -224,7 +228,7 @@ def _run_sim(robot: Robot, loop, duration: float | None, intr: _Interrupt, realt
     eps = runner.step_s * 1e-6
     while clock.now() < end - eps:
         if intr.flag.is_set():
-            return "interrupted"
+            return _interrupted(loop, robot, intr)
         now = runner.step()
         if now >= next_tick - eps and next_tick < end - eps:
             loop.tick(now)
@@ -244,7 +248,7 @@ def _run_real(robot: Robot, loop, duration: float | None, intr: _Interrupt) -> s
     next_tick = start
     while duration is None or clock.now() - start < duration:
         if intr.flag.is_set():
-            return "interrupted"
+            return _interrupted(loop, robot, intr)
         loop.tick(clock.now())
         if robot.runner is not None:
             robot.runner.settle()  # the tick's commands reach the fakes before their next step

@@ -90,20 +90,22 @@ def test_silent_base_stops(tmp_path: Path) -> None:
         assert "base stale" in loop.stats.stop_reasons
 
 
-def test_overruns_are_counted_and_can_stop(tmp_path: Path) -> None:
-    robot = _robot(tmp_path, overrides=["loop.overrun_limit=3"])
+def test_overrun_limit_zero_only_counts_but_still_holds_late_commands(tmp_path: Path) -> None:
+    robot = _robot(tmp_path, overrides=["loop.overrun_limit=0"])
     with robot:
         loop = robot.make_loop()
-        wall = {"t": 0.0}
+        real = loop.perception.process
 
-        def slow_clock() -> float:  # every reading is 1.5 periods later: each tick overruns
-            wall["t"] += 1.5 * loop.limits.period
-            return wall["t"]
+        def slow(*a, **k):  # every frame takes 1.5 periods of simulated time while the world goes on
+            end = robot.clock.now() + 1.5 * loop.limits.period
+            while robot.clock.now() < end - 1e-9:
+                robot.runner.step()
+            return real(*a, **k)
 
-        loop._perf = slow_clock
-        with pytest.raises(SafetyStop, match="in a row"):
-            _run(robot, loop, 2.0)
-        assert loop.stats.overruns == 3 and loop.stats.ticks == 3
+        loop.perception.process = slow  # type: ignore[method-assign]
+        _run(robot, loop, 2.0)
+        assert loop.stats.overruns == loop.stats.ticks >= 10
+        assert loop.stats.withheld == loop.stats.ticks and loop.stats.stop_codes == []
         assert robot.world.body.cmd_v == 0.0
 
 
