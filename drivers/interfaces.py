@@ -16,6 +16,7 @@ from __future__ import annotations
 import abc
 from typing import Protocol, runtime_checkable
 
+from drivers import safety_net
 from drivers.errors import DeviceClosed
 from drivers.types import BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
 
@@ -44,6 +45,7 @@ class Device(abc.ABC):
         if not self._opened:
             self._open()
             self._opened = True
+            safety_net.watch(self)  # stopped and closed at exit, SIGTERM or an uncaught exception
 
     def close(self) -> None:
         """Stop anything moving and release the device. Idempotent; never raises for a dead device."""

@@ -1,0 +1,172 @@
+"""The process-wide safety net (issue 9, part 5): whatever ends a process, its open bases are stopped.
+
+The subprocess tests are the real thing: a child Python process opens the
+real Kobuki driver on a pseudo-terminal whose other end is the byte-level
+fake Kobuki, served here in this process with its own watchdog switched
+off (it would hold the last command forever). The child starts the base
+driving and then ends badly; only the bytes the child sent before it died
+can stop the fake's wheels.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from drivers import safety_net
+from fakes.kobuki.firmware import KobukiFakeOptions
+from fakes.kobuki.serve import _Session
+from fakes.runner import RealTimeServer
+from robot.assemble import build_robot
+from robot.config import load_config
+
+REPO = Path(__file__).resolve().parents[2]
+
+CHILD = textwrap.dedent("""
+    import sys, time
+    from drivers.clock import RealClock
+    from robot.assemble import BASE_DRIVERS, import_object
+    from robot.config import load_config
+
+    port, mode = sys.argv[1], sys.argv[2]
+    cfg = load_config("configs/kobuki.yaml", [f"base.port={port}"])
+    base = import_object(BASE_DRIVERS["kobuki"])(cfg.base, RealClock())
+    base.open()
+    base.drive(0.2, 0.0)
+    print("driving", flush=True)
+    sys.stdin.readline()  # until the fake has seen the wheels turn
+    if mode == "raise":
+        raise RuntimeError("a bench script with a bug")
+    if mode == "exit":
+        sys.exit(0)  # the base is never closed
+    while True:  # until a signal arrives
+        base.drive(0.2, 0.0)
+        time.sleep(0.05)
+""")
+
+
+def _wait(cond, timeout: float = 10.0) -> bool:
+    """Poll `cond` until it holds (True) or `timeout` s pass (False). Waiting, not timing."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(0.01)
+    return cond()
+
+
+class _FakeKobuki:
+    """The fake Kobuki on a pty in this process; `body` is its wheels' commanded motion."""
+
+    def __enter__(self) -> "_FakeKobuki":
+        self.session = _Session(KobukiFakeOptions(watchdog=None))
+        self.server = RealTimeServer(lambda: self.session, pty=True).start()
+        return self
+
+    @property
+    def body(self):
+        return self.session.world.body
+
+    def __exit__(self, *exc) -> None:
+        self.server.stop()
+
+
+def _child(tmp_path: Path, port: str, mode: str) -> subprocess.Popen:
+    script = tmp_path / "child.py"
+    script.write_text(CHILD)
+    return subprocess.Popen([sys.executable, str(script), port, mode], cwd=REPO, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})
+
+
+@pytest.mark.parametrize("mode", ["raise", "exit", "sigterm", "sigint"])
+def test_a_process_that_ends_with_its_base_driving_stops_it(mode: str, tmp_path: Path) -> None:
+    with _FakeKobuki() as fake:
+        proc = _child(tmp_path, fake.server.address, mode)
+        try:
+            assert proc.stdout.readline().strip() == "driving", proc.stderr.read()
+            assert _wait(lambda: fake.body.cmd_v > 0.15), "the fake never saw the base driving"
+            proc.stdin.write("go\n")
+            proc.stdin.flush()
+            if mode == "sigterm":
+                proc.send_signal(signal.SIGTERM)
+            elif mode == "sigint":
+                proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert _wait(lambda: fake.body.cmd_v == 0.0 and fake.body.cmd_w == 0.0), \
+            f"the base was left driving at {fake.body.cmd_v} m/s; child stderr:\n{err}"
+    expected = {"raise": 1, "exit": 0, "sigterm": safety_net.SIGTERM_EXIT,
+                "sigint": -signal.SIGINT}[mode]  # Python ends itself by SIGINT after an uncaught Ctrl-C
+    assert proc.returncode == expected, err
+    assert "safety net" in err  # it says what it did
+    if mode == "raise":  # stopped first, then the traceback
+        assert err.index("safety net") < err.index("Traceback")
+        assert "a bench script with a bug" in err
+
+
+def test_each_open_device_is_stopped_and_closed_once_and_dropped_when_gone(tmp_path: Path) -> None:
+    from tests.robot.test_loop import _world
+
+    robot = build_robot(load_config(REPO / "configs/sim.yaml", ["pantilt.type=sim"]), _world(tmp_path))
+    robot.open()
+    try:
+        robot.base.drive(0.3, 0.0)
+        assert robot.world.body.cmd_v == pytest.approx(0.3)
+        assert robot.base in safety_net.watched() and robot.pantilt in safety_net.watched()
+        assert robot.camera not in safety_net.watched()  # nothing to stop on a camera
+        handled = safety_net.stop_all("test")
+        assert robot.base.name in handled and robot.pantilt.name in handled
+        assert robot.world.body.cmd_v == 0.0 and robot.base.closed and robot.pantilt.closed
+        assert safety_net.stop_all("test again") == []  # once
+    finally:
+        robot.close()
+    # a device that was closed, or dropped without closing, leaves the registry
+    robot2 = build_robot(load_config(REPO / "configs/sim.yaml", ["pantilt.type=sim"]), _world(tmp_path))
+    robot2.open()
+    name_count = len(safety_net.watched())
+    robot2.close()
+    assert len(safety_net.watched()) == name_count - 2
+    robot3 = build_robot(load_config(REPO / "configs/sim.yaml"), _world(tmp_path))
+    robot3.base.open()
+    before = len(safety_net._devices)
+    del robot3
+    gc.collect()
+    assert len(safety_net._devices) == before - 1
+
+
+def test_robot_run_stops_first_on_sigterm_and_reports_the_signal(tmp_path: Path) -> None:
+    summary = tmp_path / "summary.json"
+    proc = subprocess.Popen([sys.executable, "-m", "robot.cli", "run", "configs/sim.yaml", "--realtime",
+                             "--duration", "60", "--no-status", "--summary-json", str(summary),
+                             "--log-level", "INFO"], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        while True:
+            line = proc.stderr.readline()
+            assert line, "robot run ended before it was running"
+            if " running (" in line:
+                break
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    s = json.loads(summary.read_text())
+    assert s["exit_reason"] == "interrupted"
+    assert s["emergency_stops"][-1]["code"] == "signal" and "SIGTERM" in s["emergency_stops"][-1]["reason"]
+    assert s["emergency_stops"][-1]["time"] <= s["sim_time_s"]
