@@ -76,6 +76,11 @@ class _FakeKobuki:
     def body(self):
         return self.session.world.body
 
+    @property
+    def stop_received(self) -> bool:
+        """The last base-control command asked both wheels for 0 m/s (the firmware then slews them down)."""
+        return self.session.firmware.target == (0.0, 0.0)
+
     def __exit__(self, *exc) -> None:
         self.server.stop()
 
@@ -106,6 +111,7 @@ def test_a_process_that_ends_with_its_base_driving_stops_it(mode: str, tmp_path:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+        assert _wait(lambda: fake.stop_received), f"no stop reached the base; child stderr:\n{err}"
         assert _wait(lambda: fake.body.cmd_v == 0.0 and fake.body.cmd_w == 0.0), \
             f"the base was left driving at {fake.body.cmd_v} m/s; child stderr:\n{err}"
     expected = {"raise": 1, "exit": 0, "sigterm": safety_net.SIGTERM_EXIT,
