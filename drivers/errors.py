@@ -70,7 +70,6 @@ class StopReason(enum.Enum):
     NON_FINITE = "non-finite"
     INTERRUPT = "interrupted"
     SIGNAL = "signal"
-    SAFETY_NET = "safety-net"
     OTHER = "safety-stop"
 
     @property
@@ -88,7 +87,6 @@ _LABELS = {
     StopReason.NON_FINITE: "non-finite command",
     StopReason.INTERRUPT: "interrupted",
     StopReason.SIGNAL: "signal",
-    StopReason.SAFETY_NET: "safety net",
     StopReason.OTHER: "safety stop",
 }
 
