@@ -153,3 +153,30 @@ def test_each_open_device_is_stopped_and_closed_once_and_dropped_when_gone(tmp_p
     del robot3
     gc.collect()
     assert ref() is None and key not in safety_net._devices
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, "signal"), (signal.SIGINT, "interrupted")])
+def test_robot_run_stops_first_on_a_signal_and_reports_it(sig: int, code: str, tmp_path: Path) -> None:
+    summary = tmp_path / "summary.json"
+    proc = subprocess.Popen([sys.executable, "-m", "robot.cli", "run", "configs/sim.yaml", "--realtime",
+                             "--duration", "60", "--no-status", "--summary-json", str(summary),
+                             "--log-level", "INFO"], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        while True:
+            line = proc.stderr.readline()
+            assert line, "robot run ended before it was running"
+            if " running (" in line:
+                break
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    s = json.loads(summary.read_text())
+    assert s["exit_reason"] == "interrupted"
+    stop = s["emergency_stops"][-1]
+    assert stop["code"] == code and signal.Signals(sig).name in stop["reason"]
+    assert stop["time"] <= s["sim_time_s"]  # recorded before the run's clock was read for the summary
