@@ -47,6 +47,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--summary-json", default=None, metavar="FILE", help="also write the summary as JSON here")
     r.add_argument("--realtime", action="store_true", default=None, help="pace the simulation to the wall clock")
     r.add_argument("--no-status", action="store_true", help="no live status line")
+    r.add_argument("--record", default=None, metavar="FILE.mcap",
+                   help="record every tick to an MCAP file (frames, boxes, base state, commands, states, logs)")
+    r.add_argument("--record-format", default="png", choices=["png", "jpeg"],
+                   help="how recorded frames are compressed: png (lossless, exact replay; default) or jpeg (smaller)")
+    r.add_argument("--view", default=None, metavar="[HOST:]PORT",
+                   help="serve the live operator page (127.0.0.1 unless a host is given; then a token is required)")
     _common(r)
 
     c = sub.add_parser("check", help="validate a config and print it resolved; open each device and show it")
@@ -98,6 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--turn", type=float, metavar="DEGREES")
     d.add_argument("--speed", type=float, default=None, help="m/s for --forward, deg/s for --turn")
     _common(d)
+
+    rp = sub.add_parser("replay", help="run perception and behaviour again on a recording; report where decisions differ")
+    rp.add_argument("recording", help="an MCAP file written by robot run --record")
+    rp.add_argument("--config", default=None, help="config to replay with (default: the one stored in the recording)")
+    rp.add_argument("--summary-json", default=None, metavar="FILE", help="also write the result as JSON here")
+    _common(rp)
     return ap
 
 
@@ -140,7 +152,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from robot.run import run
         cfg = load_config(args.config, args.overrides)
         code, _ = run(cfg, args.world, args.seed, args.duration, args.summary_json, args.realtime,
-                      status=False if args.no_status else None)
+                      status=False if args.no_status else None, record=args.record, view=args.view,
+                      record_format=args.record_format)
         return code
     if args.command == "check":
         from robot.check import check
@@ -166,6 +179,10 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "drive":
         from robot.drive import drive
         return drive(args)
+    if args.command == "replay":
+        from robot.replay import replay
+        code, _ = replay(args.recording, args.config, args.overrides, args.summary_json)
+        return code
     raise SystemExit(2)
 
 

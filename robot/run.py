@@ -65,7 +65,8 @@ def _truth_fn(robot: Robot):
 
 def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None, duration: float | None = None,
         summary_json: str | None = None, realtime: bool | None = None, out: TextIO | None = None,
-        status_stream: TextIO | None = None, status: bool | None = None) -> tuple[int, dict[str, Any]]:
+        status_stream: TextIO | None = None, status: bool | None = None, record: str | None = None,
+        view: str | None = None, record_format: str = "png") -> tuple[int, dict[str, Any]]:
     """Run a robot; returns (exit code, summary). Exit 0 when the scenario ran its course or was interrupted by the user."""
     out = out or sys.stdout
     status_stream = status_stream or sys.stderr
@@ -93,6 +94,8 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
         robot.runner.observers.append(stops.on_step)
         observers.append(stops.on_tick)
     loop = robot.make_loop(observers)
+    from robot.operator import attach  # --record / --view observers (robot/operator.py)
+    close_operator = attach(robot, loop, record, view, record_format)
     watchdog = None
     with _Interrupt() as intr:
         try:
@@ -132,6 +135,7 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
             halted = _settle_after_stop(robot) if exit_code not in (0, 130) else None
             clock_end = robot.clock.now()  # before close(), which may take a while on real ports
             robot.close()
+            close_operator()
             line.close()
     if reason == "interrupted":
         exit_code = 130

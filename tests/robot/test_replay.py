@@ -1,0 +1,49 @@
+"""`robot replay`: the same code on a recording makes the same decisions; a changed parameter shows where it differs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mcap", reason="the `record` extra (mcap) is not installed")
+
+from robot.cli import main  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("replay") / "run.mcap"
+    assert main(["run", "--duration", "3", "--no-status", "--record", str(out)]) == 0
+    return out
+
+
+def test_replay_of_an_unchanged_robot_matches_every_tick(recording: Path, tmp_path: Path, capsys) -> None:
+    js = tmp_path / "replay.json"
+    assert main(["replay", str(recording), "--summary-json", str(js)]) == 0
+    s = json.loads(js.read_text())
+    assert s["same"] and s["first_difference"] is None and s["differing_ticks"] == 0
+    assert s["ticks_compared"] == s["ticks_recorded"] == 60 and s["frames"] > 0
+    assert [c["to"] for c in s["state_changes"]][:1] == ["centre"]
+    assert "identical on every tick" in capsys.readouterr().out
+
+
+def test_a_changed_behaviour_parameter_reports_the_first_differing_tick(recording: Path, tmp_path: Path,
+                                                                        capsys) -> None:
+    js = tmp_path / "replay.json"
+    assert main(["replay", str(recording), "--set", "behaviour.distance=1.6", "--summary-json", str(js)]) == 1
+    s = json.loads(js.read_text())
+    d = s["first_difference"]
+    assert not s["same"] and d is not None and s["differing_ticks"] >= 1
+    assert d["recorded"]["command"]["v"] != d["replayed"]["command"]["v"]
+    assert d["tick"] > 0  # the search before the target is seen does not depend on the follow distance
+    text = capsys.readouterr().out
+    assert f"first at tick {d['tick']}" in text and "recorded:" in text and "replayed:" in text
+
+
+def test_replay_names_a_file_that_is_not_a_recording(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "x.mcap"
+    bad.write_text("hello")
+    assert main(["replay", str(bad)]) == 2
+    assert str(bad) in capsys.readouterr().err
