@@ -110,6 +110,14 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--config", default=None, help="config to replay with (default: the one stored in the recording)")
     rp.add_argument("--summary-json", default=None, metavar="FILE", help="also write the result as JSON here")
     _common(rp)
+
+    sn = sub.add_parser("snapshot", help="save one frame from the configured camera (real or simulated)")
+    sn.add_argument("config", nargs="?", default=None)
+    sn.add_argument("--out", required=True, help="image file to write (.png, .jpg, ...)")
+    sn.add_argument("--world", default=None, help="world file for a simulated camera")
+    sn.add_argument("--seed", type=int, default=None)
+    sn.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for a frame (default 5)")
+    _common(sn)
     return ap
 
 
@@ -179,6 +187,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "drive":
         from robot.drive import drive
         return drive(args)
+    if args.command == "snapshot":
+        from robot.snapshot import snapshot
+        return snapshot(args.config, args.overrides, args.out, args.timeout, args.world, args.seed)
     if args.command == "replay":
         from robot.replay import replay
         code, _ = replay(args.recording, args.config, args.overrides, args.summary_json)
