@@ -1,4 +1,4 @@
-"""The `robot` command: run, check, drive, fake, track, colours, states, tune.
+"""The `robot` command: run, check, drive, fake, track, colours, states, tune, replay, snapshot, plot, teleop.
 
 Every command takes --set path.to.key=value (repeatable, validated like the
 file), --log-level and --log-file. Errors a user can fix (a bad config, a
@@ -118,6 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     sn.add_argument("--seed", type=int, default=None)
     sn.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for a frame (default 5)")
     _common(sn)
+
+    pl = sub.add_parser("plot", help="draw distance, bearing, speed and state over time from a recording")
+    pl.add_argument("recording", help="an MCAP file written by robot run --record")
+    pl.add_argument("--out", required=True, help="image to write (.png, .svg or .pdf)")
+    _common(pl)
     return ap
 
 
@@ -190,6 +195,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "snapshot":
         from robot.snapshot import snapshot
         return snapshot(args.config, args.overrides, args.out, args.timeout, args.world, args.seed)
+    if args.command == "plot":
+        from robot.plot import plot
+        return plot(args.recording, args.out)
     if args.command == "replay":
         from robot.replay import replay
         code, _ = replay(args.recording, args.config, args.overrides, args.summary_json)
