@@ -123,6 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("recording", help="an MCAP file written by robot run --record")
     pl.add_argument("--out", required=True, help="image to write (.png, .svg or .pdf)")
     _common(pl)
+
+    te = sub.add_parser("teleop", help="drive the base with the arrow keys (dead-man: release stops), readings shown")
+    te.add_argument("config", nargs="?", default=None)
+    te.add_argument("--speed", type=float, default=None, help="forward/back speed, m/s (default 0.15)")
+    te.add_argument("--turn", type=float, default=None, help="turn rate, deg/s (default 30)")
+    te.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    _common(te)
     return ap
 
 
@@ -195,6 +202,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "snapshot":
         from robot.snapshot import snapshot
         return snapshot(args.config, args.overrides, args.out, args.timeout, args.world, args.seed)
+    if args.command == "teleop":
+        from robot.teleop import teleop
+        return teleop(args.config, args.overrides, args.speed, args.turn, args.duration)
     if args.command == "plot":
         from robot.plot import plot
         return plot(args.recording, args.out)
