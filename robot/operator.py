@@ -18,12 +18,15 @@ def attach(robot: Any, loop: Any, record: str | None = None, view: str | None = 
     """Add the requested observers to `loop`; the returned function flushes and closes them (never raises)."""
     closers: list[Callable[[], None]] = []
     if record:
+        _need("mcap", "--record", "record")
+        _need("foxglove_schemas_protobuf", "--record", "record")
         from robot.record import close_recorder, open_recorder
 
         rec = open_recorder(record, robot, loop, image_format=record_format)
         loop.observers.append(rec)
         closers.append(lambda: close_recorder(rec))
     if view:
+        _need("aiohttp", "--view", "view")
         from robot.view.server import open_view
 
         page = open_view(view, robot, loop)
@@ -37,6 +40,17 @@ def attach(robot: Any, loop: Any, record: str | None = None, view: str | None = 
                 log.error("closing %s: %s", c, exc)
 
     return close
+
+
+def _need(module: str, flag: str, extra: str) -> None:
+    """A missing optional library is a user-fixable error, named with the extra that brings it."""
+    import importlib.util
+
+    from drivers.errors import ConfigError
+
+    if importlib.util.find_spec(module) is None:
+        raise ConfigError(f"{flag} needs the `{extra}` extra ({module} is not installed): "
+                          f"pip install -e '.[{extra}]'")
 
 
 __all__ = ["attach"]

@@ -58,6 +58,10 @@ def summary_text(s: dict[str, Any]) -> str:
 
 
 def plot(path: str, out: str) -> int:
+    from robot.operator import _need
+
+    _need("matplotlib", "robot plot", "plot")
+    _need("mcap", "robot plot", "record")
     import matplotlib
 
     matplotlib.use("Agg")

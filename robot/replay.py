@@ -120,6 +120,9 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
     from robot.assemble import build_behaviour, build_perception
     from robot.loop import Loop, LoopLimits
 
+    from robot.operator import _need
+
+    _need("mcap", "robot replay", "record")
     out = out or sys.stdout
     rec = read_recording(path, TOPICS)
     cfg = load_recorded_config(rec, config, list(overrides or []))

@@ -118,7 +118,8 @@ class View:
             self.loop.emergency_stop("operator stop")
 
     # ---- what the page reads ---------------------------------------------------------------
-    def state(self) -> dict[str, Any]:
+    def state(self, since: float | None = None) -> dict[str, Any]:
+        """What the page shows; `since`: only the plot samples after that time (the page keeps its own minute)."""
         rec = self._latest
         if rec is None:
             return {"tick": 0, "state": None, "stopped": self.latch.tripped}
@@ -126,6 +127,13 @@ class View:
         last = changes[-1] if changes else None
         tgt = rec.percept.followed if rec.percept is not None else None
         hist = list(self._history)
+        if since is not None:
+            newer = 0
+            for h in reversed(hist):
+                if h[0] <= since:
+                    break
+                newer += 1
+            hist = hist[len(hist) - newer:] if newer else []
         return {
             "tick": self._ticks, "now": rec.now, "state": rec.state_name,
             "last_change": None if last is None else {"time": last.time, "from": last.source, "to": last.dest,
@@ -137,7 +145,7 @@ class View:
             "frame_seq": rec.frame.seq if rec.frame is not None else None,
             "frame_size": [rec.frame.width, rec.frame.height] if rec.frame is not None else None,
             "stopped": self.latch.tripped, "compute_ms": 1000 * rec.compute_s,
-            "history": [[round(t, 3), d, None if b is None else math.degrees(b), v, bv] for t, d, b, v, bv in hist],
+            "history": [[t, d, None if b is None else math.degrees(b), v, bv] for t, d, b, v, bv in hist],
             "learned": self._learned_yaml(),
         }
 
@@ -255,7 +263,11 @@ class View:
     async def _api_state(self, request):
         from aiohttp import web
 
-        return web.json_response(self.state(), dumps=_dumps)
+        try:
+            since = float(request.query["since"]) if "since" in request.query else None
+        except ValueError:
+            return web.json_response({"error": "since: expected a time in seconds"}, status=400)
+        return web.json_response(self.state(since), dumps=_dumps)
 
     async def _frame(self, request):
         from aiohttp import web

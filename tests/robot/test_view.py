@@ -60,6 +60,10 @@ def test_state_frame_and_stop_over_http(running) -> None:
     assert code == 200 and s["state"] in ("centre", "follow") and s["target"]["distance"] > 0
     assert s["last_change"]["to"] == s["state"] and s["last_change"]["reason"]
     assert len(s["history"]) == s["tick"] and s["base"]["battery_fraction"] is not None
+    t_mid = s["history"][len(s["history"]) // 2][0]
+    code, newer = _req(base + f"api/state?since={t_mid}")
+    assert [h[0] for h in newer["history"]] == [h[0] for h in s["history"] if h[0] > t_mid]  # only what is new
+    assert _req(base + "api/state?since=soon")[0] == 400
     code, jpg = _req(base + "frame.jpg")
     assert code == 200 and jpg[:2] == b"\xff\xd8"
     assert robot.world.body.v > 0.05  # following
