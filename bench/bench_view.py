@@ -5,7 +5,9 @@
 1. plain `robot run --realtime`;
 2. with `--view` and no page open;
 3. with `--view` and the page open in headless Chromium (it polls the state
-   every 150 ms and fetches each new frame);
+   every 150 ms and fetches each new frame), and the same requests from a
+   plain HTTP client (the server's share without the browser's rendering,
+   which on a robot runs on the operator's computer, not the robot's);
 4. with `--record` (PNG frames) and, for size, `--record-format jpeg`.
 
 The loop's cost is the summary's mean and worst tick time (`compute_s`:
@@ -24,12 +26,35 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROBOT = Path(sys.executable).with_name("robot")
 
 
-def run(args: list[str], tmp: Path, duration: float, browser: bool = False) -> dict:
+def _poll(url: str, proc: subprocess.Popen) -> None:
+    """What the page asks for: the state every 150 ms and each new frame."""
+    import urllib.request
+
+    base, _, query = url.partition("?")
+    sep = "&" if query else ""
+    last, since = None, None
+    while proc.poll() is None:
+        try:
+            q = query + (f"{sep}since={since}" if since is not None else "")
+            with urllib.request.urlopen(f"{base}api/state?{q}", timeout=2) as r:
+                s = json.loads(r.read())
+            if s.get("history"):
+                since = s["history"][-1][0]
+            if s.get("frame_seq") != last:
+                last = s.get("frame_seq")
+                urllib.request.urlopen(f"{base}frame.jpg?{query}", timeout=2).read()
+        except OSError:
+            pass
+        time.sleep(0.15)
+
+
+def run(args: list[str], tmp: Path, duration: float, browser: str = "") -> dict:
     out = tmp / "s.json"
     cmd = [str(ROBOT), "run", "--realtime", "--no-status", "--duration", str(duration), "--summary-json", str(out),
            *args]
@@ -39,6 +64,10 @@ def run(args: list[str], tmp: Path, duration: float, browser: bool = False) -> d
         while "operator page" not in line:
             line = proc.stderr.readline()
         url = re.search(r"(http\S+)", line).group(1)
+        if browser == "http":
+            _poll(url, proc)
+            proc.communicate()
+            return json.loads(out.read_text())
         from playwright.sync_api import sync_playwright
 
         with sync_playwright() as pw:
@@ -54,23 +83,31 @@ def run(args: list[str], tmp: Path, duration: float, browser: bool = False) -> d
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each case, interleaved; the median is shown")
     a = ap.parse_args()
-    rows = []
+    results: dict[str, list] = {}
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        cases = [("plain", [], False), ("--view, page closed", ["--view", "0"], False),
-                 ("--view, page open", ["--view", "0"], True),
-                 ("--record (png)", ["--record", str(tmp / "r.mcap")], False),
-                 ("--record-format jpeg", ["--record", str(tmp / "j.mcap"), "--record-format", "jpeg"], False)]
-        for name, args, browser in cases:
-            if browser and not shutil.which("chromium"):
-                continue
-            s = run(args, tmp, a.duration, browser)
-            size = ""
-            for flag in ("r.mcap", "j.mcap"):
-                if any(flag in x for x in args):
-                    size = f"{(tmp / flag).stat().st_size / 1e6 / a.duration:.2f} MB/s"
-            rows.append((name, s["mean_tick_ms"], s["worst_tick_ms"], s["ticks"], size))
+        cases = [("plain", [], ""), ("--view, page closed", ["--view", "0"], ""),
+                 ("--view, page open (HTTP client)", ["--view", "0"], "http"),
+                 ("--view, page open (headless Chromium on the same cores)", ["--view", "0"], "chromium"),
+                 ("--record (png)", ["--record", str(tmp / "r.mcap")], ""),
+                 ("--record-format jpeg", ["--record", str(tmp / "j.mcap"), "--record-format", "jpeg"], "")]
+        for _ in range(a.repeat):
+            for name, args, browser in cases:
+                if browser == "chromium" and not shutil.which("chromium"):
+                    continue
+                s = run(args, tmp, a.duration, browser)
+                size = ""
+                for flag in ("r.mcap", "j.mcap"):
+                    if any(flag in x for x in args):
+                        size = f"{(tmp / flag).stat().st_size / 1e6 / a.duration:.2f} MB/s"
+                results.setdefault(name, []).append((s["mean_tick_ms"], s["worst_tick_ms"], s["ticks"], size))
+    rows = []
+    for name, runs in results.items():
+        runs.sort()
+        mean, worst, ticks, size = runs[len(runs) // 2]
+        rows.append((name, mean, worst, ticks, size))
     base = rows[0][1]
     print(f"| run ({a.duration:.0f} s, real time) | mean tick (ms) | vs plain | worst tick (ms) | ticks | file |")
     print("| --- | --- | --- | --- | --- | --- |")

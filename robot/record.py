@@ -4,8 +4,8 @@ An observer of the tick: `__call__` only packs references into a bounded
 queue and returns; a writer thread encodes images and writes the file. On
 a robot a full queue drops the tick (counted, and logged at the end) rather
 than ever delay the loop; in lockstep simulation time is simulated, so the
-observer waits for the writer instead and the recording is complete (a
-replay needs every tick). `__call__` never raises: a broken disk must not
+observer waits for the writer instead (up to 5 s) and the recording is
+complete (a replay needs every tick). `__call__` never raises: a broken disk must not
 stop the robot.
 
 Channels (topic: schema):
@@ -167,11 +167,11 @@ class Recorder:
             except Exception as exc:
                 log.debug("truth for the recording: %s", exc)
         item = (tick, rec, new_frame, changes, head, truth)
-        if self.block:
-            self._q.put(item)
-            return
         try:
-            self._q.put_nowait(item)
+            if self.block:  # simulated time: wait for the writer, but never for a disk that hangs
+                self._q.put(item, timeout=5.0)
+            else:
+                self._q.put_nowait(item)
         except queue.Full:
             self.dropped += 1
 
