@@ -112,4 +112,13 @@ def decode_image(msg: Any):
     return img
 
 
-__all__ = ["Message", "Recording", "iter_messages", "read_recording", "decode_image"]
+def decode_depth(msg: Any):
+    """A foxglove.RawImage 32FC1 depth image back to float32 metres, H x W."""
+    import numpy as np
+
+    if msg.encoding != "32FC1":
+        raise RobotError(f"a recorded depth image is {msg.encoding!r}, expected 32FC1")
+    return np.frombuffer(msg.data, dtype="<f4").reshape(msg.height, msg.width).astype(np.float32)
+
+
+__all__ = ["Message", "Recording", "iter_messages", "read_recording", "decode_image", "decode_depth"]

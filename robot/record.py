@@ -11,6 +11,7 @@ stop the robot.
 Channels (topic: schema):
   /camera/image        foxglove.CompressedImage (PNG by default: lossless, so a replay sees the same pixels)
   /camera/annotations  foxglove.ImageAnnotations (the tracker's boxes, id, bearing, distance)
+  /camera/depth        foxglove.RawImage (32FC1 metres, exact; only on cameras with depth)
   /base/odom           foxglove.FrameTransform (odom -> base_link)
   /base/state          robot.BaseState (JSON: bumpers, cliffs, ranges, battery, speeds)
   /pantilt             robot.PanTilt (JSON: head position read in the tick)
@@ -215,9 +216,10 @@ class Recorder:
         from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
         from foxglove_schemas_protobuf.ImageAnnotations_pb2 import ImageAnnotations
         from foxglove_schemas_protobuf.Log_pb2 import Log
+        from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 
         w = self._writer
-        proto = {"/camera/image": CompressedImage, "/camera/annotations": ImageAnnotations,
+        proto = {"/camera/image": CompressedImage, "/camera/annotations": ImageAnnotations, "/camera/depth": RawImage,
                  "/base/odom": FrameTransform, "/truth/odom": FrameTransform, "/log": Log}
         ids: dict[str, int] = {}
         for topic, cls in proto.items():
@@ -262,6 +264,8 @@ class Recorder:
                 img.timestamp.FromNanoseconds(ft)
                 self._proto("/camera/image", t, img)
                 self.frames += 1
+            if frame.depth is not None:
+                self._proto("/camera/depth", t, depth_image(frame.depth, frame.timestamp))
             self._json("/frame", t, {"tick": tick, "seq": frame.seq, "timestamp": frame.timestamp,
                                      "pan": frame.pan, "tilt": frame.tilt, "camera_moving": frame.camera_moving,
                                      "width": frame.width, "height": frame.height,
@@ -329,6 +333,18 @@ def annotations(percept: Any, stamp: float):
                              text=f"#{tg.id} {math.degrees(tg.bearing):+.0f}°{dist}")
         txt.timestamp.FromNanoseconds(t)
         msg.texts.append(txt)
+    return msg
+
+
+def depth_image(depth: Any, stamp: float):
+    """A depth image (metres) as foxglove.RawImage 32FC1, little-endian: bit-exact for a replay."""
+    import numpy as np
+    from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+
+    d = np.ascontiguousarray(depth, dtype="<f4")
+    msg = RawImage(frame_id="camera", width=d.shape[1], height=d.shape[0], encoding="32FC1", step=4 * d.shape[1],
+                   data=d.tobytes())
+    msg.timestamp.FromNanoseconds(_ns(stamp))
     return msg
 
 

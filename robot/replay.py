@@ -21,11 +21,11 @@ from typing import Any, Mapping, TextIO
 
 from drivers.errors import ConfigError, RobotError
 from drivers.types import Frame, Intrinsics, PanTiltLimits, PanTiltState
-from robot.mcap_read import decode_image, read_recording
+from robot.mcap_read import decode_depth, decode_image, read_recording
 from robot.tickdata import base_from_dict, command_to_dict, head_from_dict
 
 COMMAND_KEYS = ("v", "w", "pan", "tilt", "pan_rate", "tilt_rate", "say")
-TOPICS = {"/state", "/base/state", "/pantilt", "/frame", "/camera/image", "/command"}
+TOPICS = {"/state", "/base/state", "/pantilt", "/frame", "/camera/image", "/camera/depth", "/command"}
 
 
 class _ReplayCamera:
@@ -135,6 +135,7 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
     tick_time = {m.data["tick"]: m.log_time for m in rec.topic("/state")}
     frame_ticks = sorted(frames)
     images = {t: by_time[tick_time[t]] for t in frame_ticks if tick_time.get(t) in by_time}
+    depth_by_time = {m.log_time: m.data for m in rec.topic("/camera/depth")}
     lossy = any(getattr(m.data, "format", "png") != "png" for m in rec.topic("/camera/image"))
     first = frames[frame_ticks[0]] if frame_ticks else None
     intr = (Intrinsics(**first["intrinsics"]) if first and first.get("intrinsics") else
@@ -159,8 +160,9 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
             continue
         if t in frames and t in images:
             f = frames[t]
+            d = depth_by_time.get(tick_time[t])
             camera.frame = Frame(decode_image(images[t]), f["timestamp"], f["seq"], intr, f["pan"], f["tilt"],
-                                 f["camera_moving"])
+                                 f["camera_moving"], decode_depth(d) if d is not None else None)
         base.current = base_from_dict(bases[t])
         if head is not None:
             head.current = head_from_dict((heads.get(t) or {}).get("head"))

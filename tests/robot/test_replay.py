@@ -47,3 +47,18 @@ def test_replay_names_a_file_that_is_not_a_recording(tmp_path: Path, capsys) -> 
     bad.write_text("hello")
     assert main(["replay", str(bad)]) == 2
     assert str(bad) in capsys.readouterr().err
+
+
+def test_an_rgbd_robot_replays_exactly_with_its_recorded_depth(tmp_path: Path) -> None:
+    """The Kobuki ranges its target from the depth image: replay needs the depth, bit for bit."""
+    rec = tmp_path / "kobuki.mcap"
+    config = str(Path(__file__).resolve().parents[2] / "configs" / "kobuki.yaml")
+    assert main(["run", config, "--set", "fake=true", "--duration", "1.5", "--no-status", "--record", str(rec)]) == 0
+    js = tmp_path / "replay.json"
+    assert main(["replay", str(rec), "--summary-json", str(js)]) == 0
+    s = json.loads(js.read_text())
+    assert s["same"] and s["ticks_compared"] == s["ticks_recorded"] > 0
+    from robot.mcap_read import decode_depth, read_recording
+
+    depth = decode_depth(read_recording(rec, {"/camera/depth"}).messages[0].data)
+    assert depth.dtype.name == "float32" and depth.shape == (240, 424) and depth.max() > 0
