@@ -16,7 +16,7 @@ Channels (topic: schema):
   /base/state          robot.BaseState (JSON: bumpers, cliffs, ranges, battery, speeds)
   /pantilt             robot.PanTilt (JSON: head position read in the tick)
   /percept             robot.Percept (JSON)
-  /command             robot.Command (JSON)
+  /command             robot.Command (JSON: the behaviour's decision; "held": why a stop went instead)
   /state               robot.State (JSON: state name, tick, compute time)
   /state/change        robot.StateChange (JSON: from, to, reason)
   /log                 foxglove.Log
@@ -277,7 +277,9 @@ class Recorder:
         self._proto("/base/odom", t, frame_transform("odom", "base_link", rec.base.pose.x, rec.base.pose.y,
                                                      rec.base.pose.theta, rec.base.timestamp))
         self._json("/pantilt", t, {"tick": tick, "head": head_to_dict(head)})
-        self._json("/command", t, {"tick": tick, **command_to_dict(rec.command)})
+        held = getattr(rec, "held", None)  # why the loop did not send it (None: sent)
+        self._json("/command", t, {"tick": tick, **command_to_dict(rec.command),
+                                   "held": getattr(held, "value", held)})
         self._json("/state", t, {"tick": tick, "now": rec.now, "state": rec.state_name,
                                  "compute_s": rec.compute_s, "overrun": rec.overrun,
                                  "frame_seq": frame.seq if frame is not None else None})

@@ -172,7 +172,8 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
             stopped = f"tick {t}: {type(exc).__name__}: {exc}"
             break
         compared += 1
-        mine = Decision(tr.state_name, command_to_dict(tr.command))
+        held = getattr(tr, "held", None)
+        mine = Decision(tr.state_name, {**command_to_dict(tr.command), "held": getattr(held, "value", held)})
         theirs = Decision(states[t]["state"], {k: v for k, v in commands[t].items() if k != "tick"})
         if mine.state != theirs.state or not _same(mine.command, theirs.command):
             differing += 1

@@ -107,9 +107,8 @@ class View:
 
     # ---- the operator's stop ---------------------------------------------------------------
     def _note_stop(self, now: float) -> None:
-        """Lockstep: the stop went out in this tick (from the tick's own thread); list it with the run's stops."""
-        self.loop.stats.stop_reasons.append("operator stop")
-        self.loop.stats.stop_times.append(now)
+        """Lockstep: stop (and list it with the run's stops) from the tick's own thread, where the devices live."""
+        self.loop.emergency_stop("operator stop", now=now)
 
     def stop_base(self) -> None:
         self.latch.trip("operator stop (page)")

@@ -73,7 +73,7 @@ def test_state_frame_and_stop_over_http(running) -> None:
     code, s = _req(base + "api/state")
     assert s["stopped"] and s["command"]["v"] == 0.0 and s["tick"] > ticks  # the loop (and its page) go on
     assert abs(robot.world.body.v) < 1e-3 and abs(robot.world.body.w) < 1e-3
-    assert "operator stop" in loop.stats.stop_reasons
+    assert any("operator stop" in r for r in loop.stats.stop_reasons)
 
 
 def test_colour_learning_refuses_a_box_outside_the_frame(running) -> None:

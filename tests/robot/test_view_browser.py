@@ -109,5 +109,5 @@ def test_page_shows_the_run_and_its_stop_button_stops_the_base(tmp_path: Path) -
     (colour,) = learned.perception.target.colours
     assert colour.space == "lab" and colour.centre[1] > 160  # the red ball: high a*, not the grey floor
     summary = json.loads((tmp_path / "s.json").read_text())
-    assert "operator stop" in [e["reason"] for e in summary["emergency_stops"]]
+    assert any("operator stop" in e["reason"] for e in summary["emergency_stops"])
     assert (tmp_path / "page.png").stat().st_size > 10_000
