@@ -10,6 +10,7 @@ Routes (all but `/` answer JSON or images):
   GET  /api/state        state, last change and reason, command, base readings, target, plot history
   GET  /frame.jpg        the newest frame with the boxes, id, bearing and distance drawn
   POST /api/stop         stop the base now and keep it stopped (a latch around the behaviour)
+  POST /api/drive        {"key": "up"|"down"|"left"|"right"|"stop"|"auto"}: drive by hand (dead-man 0.25 s), or hand back
   POST /api/colour       {"box": [x, y, w, h], "space": "lab"}: learn the target colour from the newest frame
   POST /api/colour/save  write the config with the learned colour (to ./<config>.learned.yaml)
 Bound to 127.0.0.1 unless a host is given; then every request needs the
@@ -67,7 +68,12 @@ class View:
         self.robot, self.loop = robot, loop
         self.token = token
         self.lockstep = robot.runner is not None and not robot.runner.realtime
-        self.latch = StopLatch(loop.behaviour, None if not self.lockstep else self._note_stop)
+        from robot.teleop import Teleop
+
+        b = robot.config.base
+        self.teleop = Teleop(min(0.15, getattr(b, "max_v", 0.3)), min(math.radians(30.0), getattr(b, "max_w", 1.0)))
+        self.manual = False
+        self.latch = StopLatch(loop.behaviour, None if not self.lockstep else self._note_stop, self._hand)
         loop.behaviour = self.latch
         self._latest: TickRecord | None = None
         self._ticks = 0
@@ -110,6 +116,26 @@ class View:
         """Lockstep: stop (and list it with the run's stops) from the tick's own thread, where the devices live."""
         self.loop.emergency_stop("operator stop", now=now)
 
+    def _hand(self, now: float, state: Any):
+        """In the tick: the page's keys, when it drives by hand (a key lapses after the dead-man time)."""
+        if not self.manual:
+            return None
+        from behaviours.types import Command
+
+        c = self.teleop.command(now, state)
+        return Command(c.v, c.w, reason=f"operator: {c.reason}")
+
+    def drive_key(self, key: str) -> None:
+        """A key from the page: an arrow takes over by hand, `stop` halts the hand drive, `auto` hands back."""
+        if key == "auto":
+            self.manual = False
+            self.teleop.press("stop", self.robot.clock.now())
+        elif key in ("up", "down", "left", "right", "stop"):
+            self.manual = True
+            self.teleop.press(key, self.robot.clock.now())
+        else:
+            raise ValueError(f"key {key!r}: expected up, down, left, right, stop or auto")
+
     def stop_base(self) -> None:
         self.latch.trip("operator stop (page)")
         log.warning("operator page: stop pressed; the base stays stopped until the run ends")
@@ -143,7 +169,7 @@ class View:
             "targets": 0 if rec.percept is None else len(rec.percept.targets),
             "frame_seq": rec.frame.seq if rec.frame is not None else None,
             "frame_size": [rec.frame.width, rec.frame.height] if rec.frame is not None else None,
-            "stopped": self.latch.tripped, "compute_ms": 1000 * rec.compute_s,
+            "stopped": self.latch.tripped, "manual": self.manual, "compute_ms": 1000 * rec.compute_s,
             "history": [[t, d, None if b is None else math.degrees(b), v, bv] for t, d, b, v, bv in hist],
             "learned": self._learned_yaml(),
         }
@@ -217,7 +243,7 @@ class View:
         try:
             app = web.Application(middlewares=[self._auth])
             app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
-                            web.get("/frame.jpg", self._frame), web.post("/api/stop", self._stop),
+                            web.get("/frame.jpg", self._frame), web.post("/api/stop", self._stop), web.post("/api/drive", self._drive),
                             web.post("/api/colour", self._colour), web.post("/api/colour/save", self._save)])
             self._runner = web.AppRunner(app, access_log=None)
             aloop.run_until_complete(self._runner.setup())
@@ -281,6 +307,15 @@ class View:
 
         self.stop_base()
         return web.json_response({"stopped": True})
+
+    async def _drive(self, request):
+        from aiohttp import web
+
+        try:
+            self.drive_key(str((await request.json()).get("key")))
+        except (ValueError, TypeError, AttributeError) as exc:
+            return web.json_response({"error": str(exc)}, status=400)
+        return web.json_response({"manual": self.manual})
 
     async def _colour(self, request):
         from aiohttp import web

@@ -94,3 +94,22 @@ def test_view_addresses() -> None:
     for bad in ("http", "host:99999", ""):
         with pytest.raises(ConfigError, match="--view"):
             parse_address(bad)
+
+
+def test_the_pages_arrow_keys_drive_by_hand_and_lapse(running) -> None:
+    robot, loop, view, advance = running
+    advance(0.5)
+    assert _req(view.url + "api/drive", {"key": "sideways"})[0] == 400
+    for _ in range(5):  # a held key: the page repeats it every 100 ms
+        assert _req(view.url + "api/drive", {"key": "left"}) == (200, {"manual": True})
+        advance(0.1)
+    code, s = _req(view.url + "api/state")
+    assert s["manual"] and s["command"]["w"] > 0 and s["command"]["reason"] == "operator: left"
+    advance(0.5)  # released: nothing more sent
+    code, s = _req(view.url + "api/state")
+    assert s["command"]["v"] == 0.0 and s["command"]["w"] == 0.0 and "no key held" in s["command"]["reason"]
+    assert abs(robot.world.body.w) < 1e-3
+    assert _req(view.url + "api/drive", {"key": "auto"}) == (200, {"manual": False})
+    advance(0.2)
+    code, s = _req(view.url + "api/state")
+    assert not s["manual"] and not s["command"]["reason"].startswith("operator")

@@ -87,6 +87,14 @@ def test_page_shows_the_run_and_its_stop_button_stops_the_base(tmp_path: Path) -
             page.wait_for_function("document.getElementById('learned').textContent.includes('space: lab')", timeout=5000)
             page.click("#save")
             page.wait_for_function("document.getElementById('saved').textContent.startsWith('saved: ')", timeout=5000)
+            # the arrow keys drive by hand while held
+            page.keyboard.down("ArrowLeft")
+            page.wait_for_function("document.getElementById('mode').textContent.includes('by hand')", timeout=5000)
+            page.wait_for_function("document.getElementById('command').textContent.includes('operator: left')",
+                                   timeout=5000)
+            page.keyboard.up("ArrowLeft")
+            page.wait_for_function("document.getElementById('command').textContent.includes('no key held')",
+                                   timeout=5000)
             page.click("#stop")
             page.wait_for_function("document.getElementById('state').textContent.includes('STOPPED')", timeout=5000)
             token = url.split("token=")[1]
