@@ -25,12 +25,6 @@ def attach(robot: Any, loop: Any, record: str | None = None, view: str | None = 
         rec = open_recorder(record, robot, loop, image_format=record_format)
         loop.observers.append(rec)
         closers.append(lambda: close_recorder(rec))
-    if view:
-        _need("aiohttp", "--view", "view")
-        from robot.view.server import open_view
-
-        page = open_view(view, robot, loop)
-        closers.append(page.close)
 
     def close() -> None:
         for c in reversed(closers):
@@ -39,6 +33,16 @@ def attach(robot: Any, loop: Any, record: str | None = None, view: str | None = 
             except Exception as exc:
                 log.error("closing %s: %s", c, exc)
 
+    if view:
+        try:
+            _need("aiohttp", "--view", "view")
+            from robot.view.server import open_view
+
+            page = open_view(view, robot, loop)
+        except BaseException:
+            close()  # a recording already started is finished properly, not left without its footer
+            raise
+        closers.append(page.close)
     return close
 
 

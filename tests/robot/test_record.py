@@ -117,3 +117,19 @@ def test_a_broken_file_never_raises_into_the_tick(tmp_path: Path) -> None:
     for i in range(3):
         rec(_record(i))  # must not raise
     assert rec.errors == 3
+
+
+def test_a_page_that_cannot_be_served_still_finishes_the_recording(tmp_path: Path, capsys) -> None:
+    import socket
+
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    try:
+        port = busy.getsockname()[1]
+        out = tmp_path / "r.mcap"
+        assert main(["run", "--duration", "1", "--no-status", "--record", str(out), "--view", f"127.0.0.1:{port}"]) == 2
+    finally:
+        busy.close()
+    assert "--view 127.0.0.1:" in capsys.readouterr().err
+    assert not read_recording(out).truncated  # closed with its footer
