@@ -109,6 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("recording", help="an MCAP file written by robot run --record")
     rp.add_argument("--config", default=None, help="config to replay with (default: the one stored in the recording)")
     rp.add_argument("--summary-json", default=None, metavar="FILE", help="also write the result as JSON here")
+    rp.add_argument("--view", default=None, metavar="[HOST:]PORT",
+                    help="show the replay on the operator page, at the recorded pace")
     _common(rp)
 
     sn = sub.add_parser("snapshot", help="save one frame from the configured camera (real or simulated)")
@@ -210,7 +212,7 @@ def _dispatch(args: argparse.Namespace) -> int:
         return plot(args.recording, args.out)
     if args.command == "replay":
         from robot.replay import replay
-        code, _ = replay(args.recording, args.config, args.overrides, args.summary_json)
+        code, _ = replay(args.recording, args.config, args.overrides, args.summary_json, view=args.view)
         return code
     raise SystemExit(2)
 

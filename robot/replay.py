@@ -112,9 +112,31 @@ def load_recorded_config(recording: Any, config: str | None, overrides: list[str
         return load_config(p, overrides)
 
 
+class _ReplayClock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+
+class _ReplayRobot:
+    """What the operator page needs to know of the robot it shows, for a replay: nothing here moves."""
+
+    runner = None
+
+    def __init__(self, config: Any, behaviour: Any, base: _ReplayBase) -> None:
+        self.config, self.behaviour, self.base = config, behaviour, base
+        self.clock = _ReplayClock()
+
+
 def replay(path: str, config: str | None = None, overrides: list[str] | None = None,
-           summary_json: str | None = None, out: TextIO | None = None) -> tuple[int, dict[str, Any]]:
-    """Replay a recording; exit 0 when every decision matched, 1 when one differed."""
+           summary_json: str | None = None, out: TextIO | None = None,
+           view: str | None = None) -> tuple[int, dict[str, Any]]:
+    """Replay a recording; exit 0 when every decision matched, 1 when one differed.
+
+    With `view`, the operator page shows the replay, paced to the recorded tick times.
+    """
     import sys
 
     from robot.assemble import build_behaviour, build_perception
@@ -149,6 +171,18 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
     lc = cfg.loop
     limits = LoopLimits(1.0 / lc.rate, lc.camera_timeout, lc.base_timeout, lc.startup_grace, 0)
     loop = Loop(camera, base, perception, behaviour, limits, head, perf_counter=lambda: 0.0)
+    page, shown = None, None
+    if view:
+        import time
+
+        from robot.operator import _need
+
+        _need("aiohttp", "--view", "view")
+        from robot.view.server import open_view
+
+        shown = _ReplayRobot(cfg, behaviour, base)
+        page = open_view(view, shown, loop)
+        wall0, t_first = time.monotonic(), states[min(states)]["now"]
     ticks = sorted(states)
     gaps = sum(1 for a, b in zip(ticks, ticks[1:]) if b != a + 1) + (1 if ticks and ticks[0] != 0 else 0)
     first_diff: dict[str, Any] | None = None
@@ -166,6 +200,11 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
         base.current = base_from_dict(bases[t])
         if head is not None:
             head.current = head_from_dict((heads.get(t) or {}).get("head"))
+        if page is not None:  # at the recorded pace, so the page can follow
+            shown.clock.t = states[t]["now"]
+            lag = (states[t]["now"] - t_first) - (time.monotonic() - wall0)
+            if lag > 0:
+                time.sleep(lag)
         try:
             tr = loop.tick(states[t]["now"])
         except Exception as exc:  # a changed behaviour may stop where the recording went on
@@ -180,6 +219,8 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
             if first_diff is None:
                 first_diff = {"tick": t, "time": states[t]["now"], "recorded": theirs.as_dict(),
                               "replayed": mine.as_dict()}
+    if page is not None:
+        page.close()
     summary = {
         "recording": str(path), "config": cfg.source if config else "(recorded)", "overrides": list(overrides or []),
         "ticks_recorded": len(ticks), "ticks_compared": compared, "frames": len(images),

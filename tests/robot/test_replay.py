@@ -62,3 +62,37 @@ def test_an_rgbd_robot_replays_exactly_with_its_recorded_depth(tmp_path: Path) -
 
     depth = decode_depth(read_recording(rec, {"/camera/depth"}).messages[0].data)
     assert depth.dtype.name == "float32" and depth.shape == (240, 424) and depth.max() > 0
+
+
+def test_replay_on_the_operator_page(recording: Path, tmp_path: Path) -> None:
+    pytest.importorskip("aiohttp", reason="the `view` extra (aiohttp) is not installed")
+    import re
+    import subprocess
+    import sys
+    import time
+    import urllib.request
+
+    exe = Path(sys.executable).with_name("robot")
+    proc = subprocess.Popen([str(exe), "replay", str(recording), "--view", "127.0.0.1:0"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        line = proc.stderr.readline()
+        url = re.search(r"operator page: (\S+)", line).group(1)
+        states = []
+        while proc.poll() is None and len(states) < 5:
+            try:
+                with urllib.request.urlopen(url + "api/state", timeout=2) as r:
+                    s = json.loads(r.read())
+                if s.get("now") is not None:
+                    states.append(s["now"])
+                    with urllib.request.urlopen(url + "frame.jpg", timeout=2) as r:
+                        assert r.read()[:2] == b"\xff\xd8"
+            except OSError:
+                pass
+            time.sleep(0.2)  # polling a subprocess, not timing it
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0 and "identical on every tick" in out
+    assert len(states) >= 2 and states == sorted(states) and states[-1] > states[0]  # paced: the page saw it go by
