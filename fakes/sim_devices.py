@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from typing import Iterable, Sequence
+
+import numpy as np
 
 from drivers.clock import Clock, SimClock
 from drivers.errors import DeviceError
@@ -50,6 +53,23 @@ def _finite(name: str, device: str, *values: float) -> None:
             raise ValueError(f"{device}: {name} got {values}, expected finite numbers")
 
 
+@dataclass(frozen=True)
+class _PollRecord:
+    """What a base snapshot needs of the moving world at one poll (the rest is the world file's, and fixed)."""
+
+    time: float
+    x: float
+    y: float
+    theta: float
+    radius: float
+    v: float
+    w: float
+    blocked: bool
+    cmd_v: float
+    contacts: tuple[float, ...]
+    solids: tuple
+
+
 class SimBase(DriveBase):
     """A differential-drive base that is the world's body: odometry, bumpers, cliffs, sonar, battery.
 
@@ -73,12 +93,19 @@ class SimBase(DriveBase):
                                  f"[, fov rad in 0..pi])")
             mounts.append(r if len(r) == 5 else r + (_DEFAULT_SONAR_FOV,))
         self._ranges = tuple(mounts)
+        # every sensor's cone rays in one batch: per ray its mounting (robot frame) and angle offset
+        per = len(_CONE_SAMPLES)
+        self._ray_x = np.repeat([m[1] for m in mounts], per)
+        self._ray_y = np.repeat([m[2] for m in mounts], per)
+        self._ray_angle = [(m[0], k * m[4] / 2) for m in mounts for k in _CONE_SAMPLES]
+        self._ray_max = np.repeat([m[3] for m in mounts], per)
         self._volts0 = float(battery_voltage)
         self._drain = float(drain)  # V/s
         self._watchdog = watchdog
         self._last_cmd = 0.0
         self._origin = (world.body.x, world.body.y, world.body.theta)
         self._state: BaseState | None = None
+        self._pending: _PollRecord | None = None  # the last poll, while nobody has read it
 
     @property
     def info(self) -> DeviceInfo:
@@ -95,7 +122,7 @@ class SimBase(DriveBase):
         b.wheel_base = lim.wheel_base
         self._origin = (b.x, b.y, b.theta)
         self._last_cmd = self.clock.now()
-        self._state = self._snapshot(self.clock.now())
+        self._state = self._snapshot(self._record(self.clock.now()))
         log.info("%s: open at (%.2f, %.2f, %.2f)", self.name, b.x, b.y, b.theta)
 
     def _check_usable(self) -> None:
@@ -107,6 +134,7 @@ class SimBase(DriveBase):
 
     def drive(self, v: float, w: float) -> None:
         self._check_usable()
+
         try:
             _finite("drive(v, w)", self.name, v, w)
         except ValueError:
@@ -121,8 +149,24 @@ class SimBase(DriveBase):
 
     def state(self) -> BaseState:
         self._check_usable()
+        self._materialise()
         assert self._state is not None
         return self._state
+
+    def _materialise(self) -> None:
+        """Turn the last poll's record into its BaseState, if nobody has yet.
+
+        Why lazily: the base is polled every physics step (200 Hz) but read
+        once a tick (20 Hz), and the snapshot (its sonar cones above all) is
+        most of a poll's cost. A poll keeps only what the snapshot needs of
+        the moving world (the body, its contacts, the solids an echo can come
+        from), so the state read later is exactly the one an eager snapshot
+        at poll time would have been, however the world moved since. A newer
+        poll supersedes an unread one.
+        """
+        if self._pending is not None:
+            rec, self._pending = self._pending, None
+            self._state = self._snapshot(rec)
 
     def poll(self, now: float) -> None:
         if self._closed or not self._opened:
@@ -135,12 +179,33 @@ class SimBase(DriveBase):
             self.stop()
         if ("base", "freeze") in faults:
             return
-        self._state = self._snapshot(now)
+        self._pending = self._record(now)  # an unread earlier one is superseded: nobody can ever see it
 
-    def _snapshot(self, now: float) -> BaseState:
+    def _record(self, now: float) -> "_PollRecord":
         w, b = self.world, self.world.body
+        return _PollRecord(now, b.x, b.y, b.theta, b.radius, b.v, b.w, b.blocked, b.cmd_v, w.contacts(),
+                           w.sonar_solids() if self._ranges else ((), ()))
+
+    def _range_readings(self, b: "_PollRecord") -> tuple[RangeReading, ...]:
+        """Each sensor's nearest echo anywhere in its cone (the cone sampled by a few rays), all rays in one batch."""
+        if not self._ranges:
+            return ()
+        c, s = math.cos(b.theta), math.sin(b.theta)
+        # the same sums as sx = b.x + c * x - s * y, ... per ray, so each ray starts exactly where it did
+        sx = b.x + c * self._ray_x - s * self._ray_y
+        sy = b.y + s * self._ray_x + c * self._ray_y
+        d = self.world.raycasts(sx, sy, [b.theta + a + k for a, k in self._ray_angle], self._ray_max, b.solids)
+        d = d.reshape(len(self._ranges), len(_CONE_SAMPLES))
+        out = []
+        for (angle, x, y, max_range, fov), row in zip(self._ranges, d):
+            hits = row[~np.isnan(row)]
+            out.append(RangeReading(angle, float(hits.min()) if hits.size else None, x, y, max_range, fov))
+        return tuple(out)
+
+    def _snapshot(self, b: "_PollRecord") -> BaseState:
+        w, now = self.world, b.time
         bump = [False, False, False]  # left, centre, right (Kobuki's order)
-        for a in w.contacts():
+        for a in b.contacts:
             if abs(a) <= _BUMPER_SPLIT:
                 bump[1] = True
             elif _BUMPER_SPLIT < a <= math.pi / 2:
@@ -149,14 +214,7 @@ class SimBase(DriveBase):
                 bump[2] = True
         cliffs = tuple(w.cliff_at(b.x + b.radius * math.cos(b.theta + a), b.y + b.radius * math.sin(b.theta + a))
                        for a in _CLIFF_BEARINGS)
-        c, s = math.cos(b.theta), math.sin(b.theta)
-        ranges = []
-        for angle, x, y, max_range, fov in self._ranges:
-            sx, sy = b.x + c * x - s * y, b.y + s * x + c * y
-            # A sonar answers with the nearest echo anywhere in its cone: sample the cone with a few rays.
-            hits = [w.raycast(sx, sy, b.theta + angle + k * fov / 2, max_range) for k in _CONE_SAMPLES]
-            hits = [h for h in hits if h is not None]
-            ranges.append(RangeReading(angle, min(hits) if hits else None, x, y, max_range, fov))
+        ranges = self._range_readings(b)
         volts = self._volts0 - self._drain * now
         frac = min(1.0, max(0.0, (volts - EMPTY_VOLTS) / (FULL_VOLTS - EMPTY_VOLTS)))
         ox, oy, oth = self._origin
@@ -165,7 +223,7 @@ class SimBase(DriveBase):
         odom = Pose2D(co * dx + so * dy, -so * dx + co * dy, wrap_angle(b.theta - oth))
         stalled = b.blocked and b.cmd_v > 0
         return BaseState(timestamp=now, pose=odom, v=b.v, w=b.w, bumpers=tuple(bump), cliffs=cliffs,
-                         wheel_drops=(False, False), ranges=tuple(ranges), battery_voltage=volts,
+                         wheel_drops=(False, False), ranges=ranges, battery_voltage=volts,
                          battery_fraction=frac, motors_enabled=True, stalled=(stalled, stalled),
                          pose_source="odometry",
                          extra={"world_pose": Pose2D(b.x, b.y, b.theta), "blocked": b.blocked})

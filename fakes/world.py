@@ -78,6 +78,33 @@ def _panel_ends(o: OccluderSpec) -> tuple[tuple[float, float], tuple[float, floa
     return (o.x - hx, o.y - hy), (o.x + hx, o.y + hy)
 
 
+def _rays_circle(x: np.ndarray, y: np.ndarray, ux: np.ndarray, uy: np.ndarray, cx: float, cy: float,
+                 r: float) -> np.ndarray:
+    """`shapes.ray_2d_circle` over arrays of rays, inf for a miss (same operations, same results)."""
+    ox, oy = x - cx, y - cy
+    b = ox * ux + oy * uy
+    c = ox * ox + oy * oy - r * r
+    disc = b * b - c
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    inside = np.where(c > 0.0, np.inf, 0.0)  # a ray pointing away: a miss, unless it starts inside
+    return np.where(disc < 0.0, np.inf, np.where(t < 0.0, inside, t))
+
+
+def _rays_box(x: np.ndarray, y: np.ndarray, ux: np.ndarray, uy: np.ndarray, lo, hi) -> np.ndarray:
+    """`shapes.ray_2d_box` over arrays of rays, inf for a miss (same operations, same results)."""
+    t_near = np.full(x.shape, -np.inf)
+    t_far = np.full(x.shape, np.inf)
+    miss = np.zeros(x.shape, bool)
+    for p, u, a, b in ((x, ux, lo[0], hi[0]), (y, uy, lo[1], hi[1])):
+        flat = np.abs(u) < 1e-12
+        miss |= flat & ((p < a) | (p > b))
+        t1, t2 = (a - p) / u, (b - p) / u
+        t_near = np.where(flat, t_near, np.maximum(t_near, np.minimum(t1, t2)))
+        t_far = np.where(flat, t_far, np.minimum(t_far, np.maximum(t1, t2)))
+    miss |= (t_near > t_far) | (t_far < 0.0)
+    return np.where(miss, np.inf, np.maximum(0.0, t_near))
+
+
 def _box_lohi(o: ObstacleSpec) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     return ((o.x - o.size[0] / 2, o.y - o.size[1] / 2, 0.0), (o.x + o.size[0] / 2, o.y + o.size[1] / 2, o.height))
 
@@ -100,6 +127,8 @@ class World:
         self._paths = [ScriptedPath(t.path) for t in spec.targets]
         self.targets = [SimTarget(t.name, t.shape, t.colour, t.size, t) for t in spec.targets]
         self._contacts: tuple[float, ...] = ()
+        self._solids_at: float | None = None
+        self._solids: tuple[tuple, tuple, tuple, tuple] = ((), (), (), ())
         self._update_targets()
         self._contacts = self._compute_contacts()
 
@@ -136,14 +165,30 @@ class World:
         t = self.time if now is None else now
         return [o for o in self.spec.occluders if _active(o, t)]
 
+    def _static_solids(self) -> tuple[tuple, tuple, tuple, tuple]:
+        """Footprints of the obstacles present now: (circles, rects, sonar circles, sonar rects).
+
+        Obstacles only appear and vanish with the world's time, so they are
+        gathered once per time step rather than once per ray (a base's sonar
+        cone asks for them dozens of times a step).
+        """
+        if self._solids_at != self.time:
+            obs = self.active_obstacles()
+            circles = tuple((o.x, o.y, o.radius, o.sonar) for o in obs if o.shape == "cylinder")
+            rects = tuple((((o.x - o.size[0] / 2, o.y - o.size[1] / 2), (o.x + o.size[0] / 2, o.y + o.size[1] / 2)),
+                           o.sonar) for o in obs if o.shape == "box")
+            self._solids = (tuple(c[:3] for c in circles), tuple(r[0] for r in rects),
+                            tuple(c[:3] for c in circles if c[3]), tuple(r[0] for r in rects if r[1]))
+            self._solids_at = self.time
+        return self._solids
+
     def _circles(self, sonar: bool = False) -> list[tuple[float, float, float]]:
-        out = [(o.x, o.y, o.radius) for o in self.active_obstacles() if o.shape == "cylinder" and (o.sonar or not sonar)]
+        out = list(self._static_solids()[2 if sonar else 0])
         out += [(t.x, t.y, t.size / 2.0) for t in self.targets if t.spec.solid and t.visible]
         return out
 
     def _rects(self, sonar: bool = False) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        return [((o.x - o.size[0] / 2, o.y - o.size[1] / 2), (o.x + o.size[0] / 2, o.y + o.size[1] / 2))
-                for o in self.active_obstacles() if o.shape == "box" and (o.sonar or not sonar)]
+        return list(self._static_solids()[3 if sonar else 1])
 
     def _closest_points(self, x: float, y: float) -> list[tuple[float, float, float]]:
         """(distance, px, py) from (x, y) to the nearest point of each wall and solid footprint."""
@@ -223,6 +268,44 @@ class World:
                 best = min(best, t)
         best = max(0.0, best)
         return best if best <= max_range else None
+
+    def sonar_solids(self) -> tuple[tuple[tuple[float, float, float], ...], tuple]:
+        """What an echo can come from now besides the walls: (circles (x, y, r), rects (lo, hi)) in the floor plane.
+
+        A value, so a device can keep the world as it was at a poll and cast its rays later (`raycasts`).
+        """
+        return tuple(self._circles(sonar=True)), self._static_solids()[3]
+
+    def raycasts(self, xs: np.ndarray, ys: np.ndarray, angles: np.ndarray, max_ranges: np.ndarray,
+                 solids: tuple | None = None) -> np.ndarray:
+        """`raycast` for many rays at once: floor-plane distances (m) as float64, NaN where `raycast` gives None.
+
+        Why: a base's sonar ring samples each cone with several rays every
+        step; one numpy pass over all of them replaces a Python loop per ray.
+        The arithmetic is `raycast`'s own, operation for operation, so each
+        distance is bit-identical to it (the direction's cos/sin come from
+        `math`, as there: numpy's vectorised trig may differ in the last bit).
+        `solids` (from `sonar_solids()`, default: now) is the world to cast into.
+        """
+        circles, rects = self.sonar_solids() if solids is None else solids
+        x = np.asarray(xs, np.float64).ravel()
+        y = np.asarray(ys, np.float64).ravel()
+        ang = np.asarray(angles, np.float64).ravel()
+        ux = np.array([math.cos(a) for a in ang], np.float64)
+        uy = np.array([math.sin(a) for a in ang], np.float64)
+        w, d = self.spec.room.width, self.spec.room.depth
+        best = np.full(x.shape, np.inf)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # flat rays: discarded by where
+            for p, u, hi in ((x, ux, w), (y, uy, d)):
+                wall = np.where(u > 1e-12, (hi - p) / u, np.where(u < -1e-12, -p / u, np.inf))
+                np.minimum(best, wall, out=best)
+            for cx, cy, r in circles:
+                np.minimum(best, _rays_circle(x, y, ux, uy, cx, cy, r), out=best)
+            for lo, hi in rects:
+                np.minimum(best, _rays_box(x, y, ux, uy, lo, hi), out=best)
+        np.maximum(best, 0.0, out=best)
+        best[best > np.broadcast_to(np.asarray(max_ranges, np.float64).ravel(), best.shape)] = np.nan
+        return best
 
     def cliff_at(self, x: float, y: float) -> bool:
         """True inside a declared cliff area or outside the room."""

@@ -11,7 +11,7 @@ import pytest
 from drivers.clock import SimClock
 from drivers.errors import DeviceClosed, DeviceError
 from drivers.interfaces import Pollable
-from drivers.types import DriveLimits, PanTiltLimits
+from drivers.types import DriveLimits, PanTiltLimits, Pose2D
 from fakes.sim_devices import SimBase, SimCamera, SimPanTilt, lockstep
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict
@@ -87,6 +87,35 @@ def test_sonar_cone_sees_an_obstacle_off_its_axis():
         assert narrow.distance is None  # the 1 deg beam passes beside it; the wall is beyond 3 m
     with pytest.raises(ValueError, match="range mounting"):
         SimBase(world, clock, LIMITS, ranges=[(0.0, 0.0, 0.0)])
+
+
+def test_base_snapshot_is_taken_when_read_and_equals_the_one_at_the_last_poll():
+    """The base is polled every physics step but read once a tick: its sonar cones are cast for the
+    reads, not the polls, and a read still reports the world as it was at the last poll."""
+    world, clock = _rig({"room": {"width": 8, "depth": 6}, "robot": {"x": 2.0, "y": 3.0}})
+    sonar = [(0.0, 0.2, 0.0, 9.0), (0.5, 0.18, 0.1, 5.0)]
+    with SimBase(world, clock, LIMITS, ranges=sonar) as base:
+        casts = []
+        inner = world.raycasts
+        world.raycasts = lambda *a: casts.append(1) or inner(*a)
+        base.drive(0.4, 0.3)
+        _steps(world, clock, 10, [base])
+        assert casts == []  # ten polls, nobody read them
+        first = base.state()
+        assert len(casts) == 1 and base.state() is first  # one batch of rays for all sensors, once
+        at_poll = (world.body.x, world.body.y, world.body.theta)
+        world.step(0.5)  # the world moves on without a poll: the read must not see it
+        st = base.state()
+        assert st.timestamp == pytest.approx(0.2) and st.extra["world_pose"] == Pose2D(*at_poll)
+        base.poll(clock.advance(0.0))
+        _steps(world, clock, 1, [base])
+        base.drive(0.0, 0.0)  # the poll's snapshot keeps the speed it was commanded at the poll
+        assert base.state().extra["world_pose"] != Pose2D(*at_poll) and world.body.cmd_v == 0.0
+        # the front sensor's reading is the nearest of its cone's rays, each as a single raycast gives it
+        b = world.body
+        sx, sy = b.x + math.cos(b.theta) * 0.2, b.y + math.sin(b.theta) * 0.2
+        rays = [world.raycast(sx, sy, b.theta + k * math.radians(30) / 8, 9.0) for k in range(-4, 5)]
+        assert base.state().ranges[0].distance == min(r for r in rays if r is not None)
 
 
 def test_cliff_sensors():

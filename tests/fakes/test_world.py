@@ -187,6 +187,42 @@ def test_raycast_in_an_empty_room_ends_on_a_wall(x, y, angle):
     assert w.raycast(x, y, angle, d * 0.999) is None
 
 
+_SOLIDS = {"room": {"width": 8, "depth": 6},
+           "obstacles": [{"shape": "box", "x": 5.0, "y": 3.0, "size": [1.0, 2.0]},
+                         {"shape": "cylinder", "x": 2.0, "y": 5.0, "radius": 0.5},
+                         {"shape": "box", "x": 1.5, "y": 1.5, "size": [0.4, 0.4], "sonar": False},
+                         {"shape": "cylinder", "x": 6.5, "y": 1.0, "radius": 0.3, "appear_at": 5.0}],
+           "targets": [{"name": "p", "shape": "person", "colour": [200, 40, 40], "size": 0.4, "solid": True,
+                        "path": {"waypoints": [[3.0, 2.0]]}}]}
+_AXES = st.sampled_from([0.0, math.pi / 2, math.pi, -math.pi / 2, 3 * math.pi / 2])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.5, 8.5), st.floats(-0.5, 6.5), st.one_of(st.floats(-7.0, 7.0), _AXES),
+                          st.floats(0.05, 12.0)), min_size=1, max_size=30),
+       st.sampled_from([0.0, 6.0]))
+def test_batched_raycasts_equal_single_raycasts_to_the_bit(rays, t):
+    """Starts inside solids, outside the room, along the axes (the flat-slab branches): each batched
+    distance is exactly the single ray's, NaN where that gives None."""
+    w = _world(_SOLIDS)
+    w.step(t)
+    xs, ys, angles, ranges = (np.array(v) for v in zip(*rays))
+    got = w.raycasts(xs, ys, angles, ranges)
+    want = [w.raycast(*r) for r in rays]
+    assert got.shape == (len(rays),)
+    for g, e in zip(got, want):
+        assert (math.isnan(g) and e is None) or g == e
+
+
+def test_raycasts_see_obstacles_appear_and_ignore_those_hidden_from_sonar():
+    w = _world(_SOLIDS)
+    up = w.raycasts([6.5, 1.0], [0.2, 1.5], [math.pi / 2, 0.0], [10.0, 10.0])
+    assert up[0] == pytest.approx(5.8) and up[1] == pytest.approx(7.0)  # no post yet; through the unechoed box
+    w.step(5.0)
+    assert w.raycasts([6.5], [0.2], [math.pi / 2], [10.0])[0] == pytest.approx(0.5)  # the post appeared at 5 s
+    assert math.isnan(w.raycasts([6.5], [0.2], [math.pi / 2], [0.4])[0])  # past max_range
+
+
 def test_occluder_hides_the_target_in_truth_until_it_goes():
     w = _world({"robot": {"x": 1.0, "y": 3.0},
                 "targets": [{"name": "ball", "path": {"waypoints": [[5.0, 3.0]]}}],
