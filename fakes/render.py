@@ -17,7 +17,8 @@ depth itself.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -25,7 +26,8 @@ import numpy as np
 from drivers.types import Intrinsics
 from fakes import shapes
 from fakes.kinematics import wrap_angle
-from fakes.world import CameraPose, World, _box_lohi, _panel_ends
+from fakes.world import CameraPose, SimTarget, World, _box_lohi, _panel_ends
+from fakes.world_file import ObstacleSpec, OccluderSpec
 
 _LIGHT = np.array([0.35, -0.25, 0.90]) / np.linalg.norm([0.35, -0.25, 0.90])  # from above, a little east
 _NEAR = 0.01  # m
@@ -71,6 +73,35 @@ class FrameTruth:
         raise KeyError(f"no target named {name_or_index!r} in this frame")
 
 
+@dataclass(frozen=True)
+class Scene:
+    """What one frame sees of the moving world, taken at the moment of capture.
+
+    Taking it is cheap (a few copies of small values); drawing it is not.
+    Keeping the two apart lets a camera capture at its own frame rate and
+    draw only the frames somebody reads, with each drawn frame exactly what
+    an immediate render would have given: the noise window is drawn from
+    the world's noise generator at capture, in capture order, whether or
+    not the frame is ever drawn.
+    """
+
+    time: float
+    camera: CameraPose
+    zoom: float
+    body_theta: float
+    targets: tuple[SimTarget, ...]
+    obstacles: tuple[ObstacleSpec, ...]
+    occluders: tuple[OccluderSpec, ...]
+    light_gain: float
+    noise_offset: int | None
+
+
+# A camera effect takes the composited frame (float32 BGR, H x W x 3, linear 0..255 before noise and
+# quantisation) and the scene it shows, and returns the frame (in place or new). Effects run in order
+# on every drawn frame, after compositing and before the sensor noise; see `Renderer.effects`.
+CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
+
+
 def _bgr(rgb) -> tuple[float, float, float]:
     return float(rgb[2]), float(rgb[1]), float(rgb[0])
 
@@ -78,7 +109,8 @@ def _bgr(rgb) -> tuple[float, float, float]:
 class Renderer:
     """Draws `world` as seen by its camera; `zoom_ratio` is the focal-length multiplier at zoom 1."""
 
-    def __init__(self, world: World, width: int, height: int, hfov: float, zoom_ratio: float = 4.0) -> None:
+    def __init__(self, world: World, width: int, height: int, hfov: float, zoom_ratio: float = 4.0,
+                 effects: Sequence[CameraEffect] = ()) -> None:
         if width < 2 or height < 2:
             raise ValueError(f"Renderer: image must be at least 2 x 2 pixels, got {width} x {height}")
         if not 0.0 < hfov < math.pi:
@@ -87,8 +119,11 @@ class Renderer:
         self.width, self.height = int(width), int(height)
         self.hfov = float(hfov)
         self.zoom_ratio = float(zoom_ratio)
+        self.effects: list[CameraEffect] = list(effects)
         self._grid_cache: dict[float, tuple[np.ndarray, np.ndarray, Intrinsics]] = {}
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
+        # wall shading by texture code (see _room): panel off, panel on, skirting board, floor/ceiling
+        self._shade_lut = np.array([1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0], np.float32)
         n = self.width * self.height * 3
         self._noise_extra = max(1024, n // 2)
         sigma = world.spec.camera_noise.sigma
@@ -122,9 +157,23 @@ class Renderer:
     # ------------------------------------------------------------ render
     def render(self, now: float) -> tuple[np.ndarray, np.ndarray, FrameTruth]:
         """(BGR uint8 H x W x 3, depth float32 H x W in m along the optical axis, FrameTruth) at `now` s."""
-        world = self.world
-        cam = world.camera_pose()
-        a, b, intr = self._grid(world.head.zoom)
+        return self.draw(self.capture(now))
+
+    def capture(self, now: float) -> Scene:
+        """The moving world as this frame sees it at `now` s (cheap); `draw` turns it into the picture."""
+        w = self.world
+        off = int(w.noise_rng.integers(0, self._noise_extra)) if self._noise is not None else None
+        return Scene(now, w.camera_pose(), float(w.head.zoom), w.body.theta, tuple(replace(t) for t in w.targets),
+                     tuple(w.active_obstacles()), tuple(w.active_occluders()), float(w.light_gain(now)), off)
+
+    def draw(self, scene: Scene) -> tuple[np.ndarray, np.ndarray, FrameTruth]:
+        """Ray-cast, composite, apply the camera effects, add sensor noise and quantise one captured scene.
+
+        The static layer (room, obstacles, occluders, distractors) is reused while the camera and
+        the set of objects stand still; only the targets are drawn into a copy of it every frame.
+        """
+        cam = scene.camera
+        a, b, intr = self._grid(scene.zoom)
         cy_, sy_, cp, sp = math.cos(cam.yaw), math.sin(cam.yaw), math.cos(cam.pitch), math.sin(cam.pitch)
         fwd = (cp * cy_, cp * sy_, sp)
         right = (sy_, -cy_, 0.0)
@@ -134,38 +183,39 @@ class Renderer:
         dz = np.broadcast_to(b[:, None] * np.float32(down[2]) + np.float32(fwd[2]), dx.shape)
         o = (cam.x, cam.y, cam.z)
 
-        zbuf, ids, shade, palette = self._static_layer(cam, world.head.zoom, o, (dx, dy, dz), (fwd, right, down),
-                                                       intr)
+        zbuf, ids, shade, palette = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
         target_ids: dict[int, tuple[int, int, int, int, int, int]] = {}  # target idx -> id, box, silhouette
-        for obj in self._target_objects(cam):
+        for obj in self._target_objects(scene):
             drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, shade, palette)
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
 
         img = np.take(np.asarray(palette, np.float32), ids, axis=0)
-        gain = shade * np.float32(world.light_gain(now))
+        gain = shade * np.float32(scene.light_gain)
         cv2.multiply(img, cv2.merge([gain, gain, gain]), dst=img)
-        if self._noise is not None:
-            off = int(world.noise_rng.integers(0, self._noise_extra))
+        for effect in self.effects:
+            img = effect(img, scene)
+        if scene.noise_offset is not None:
+            off = scene.noise_offset
             out = cv2.add(img, self._noise[off:off + img.size].reshape(img.shape), dtype=cv2.CV_8U)
         else:
             out = cv2.convertScaleAbs(img)  # img >= 0: rounds and saturates to uint8
-        truth = self._truth(now, cam, fwd, right, down, intr, ids, target_ids)
+        truth = self._truth(scene, fwd, right, down, intr, ids, target_ids)
         return out, zbuf, truth
 
-    def _static_layer(self, cam: CameraPose, zoom: float, o, rays, axes, intr):
+    def _static_layer(self, scene: Scene, o, rays, axes, intr):
         """Room plus obstacles, occluders and distractors: redrawn only when the camera or the set changes.
 
         A robot that waits (at an obstacle, for a target's start delay) then pays only for the targets.
         """
-        w = self.world
-        key = (cam, round(float(zoom), 4),
-               tuple(i for i, ob in enumerate(w.spec.obstacles) if ob in w.active_obstacles()),
-               tuple(i for i, oc in enumerate(w.spec.occluders) if oc in w.active_occluders()))
+        w, cam = self.world, scene.camera
+        key = (cam, round(float(scene.zoom), 4),
+               tuple(i for i, ob in enumerate(w.spec.obstacles) if ob in scene.obstacles),
+               tuple(i for i, oc in enumerate(w.spec.occluders) if oc in scene.occluders))
         if self._static is None or self._static[0] != key:
             palette = self._background_palette()
             zbuf, ids, shade = self._room(o, *rays)
-            for obj in self._static_objects():
+            for obj in self._static_objects(scene):
                 self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette)
             self._static = (key, zbuf, ids, shade, palette)
         _, zbuf, ids, shade, palette = self._static
@@ -198,36 +248,66 @@ class Renderer:
 
         Each surface has a fixed normal, so its shading is folded into its palette row
         (`_background_palette`); only the wall panel texture needs a per-pixel factor.
+
+        Written for speed without changing a pixel: `dz` varies by row only, so its part is
+        computed per row; selections are integer arithmetic on boolean masks and a lookup
+        table instead of `np.where` and masked stores (several times slower in numpy), while
+        every floating-point value is the same expression on the same operands as before.
         """
         room = self.world.spec.room
         ox, oy, oz = o
+        dz_row = np.ascontiguousarray(dz[:, :1])  # (H, 1): one value per row
         with np.errstate(divide="ignore", invalid="ignore"):
-            ix, iy, iz = 1.0 / dx, 1.0 / dy, 1.0 / dz
+            ix, iy, iz = 1.0 / dx, 1.0 / dy, 1.0 / dz_row
             tx = np.maximum(-ox * ix, (room.width - ox) * ix)
             ty = np.maximum(-oy * iy, (room.depth - oy) * iy)
-            tz = np.maximum(-oz * iz, (room.wall_height - oz) * iz)
+            tz = np.empty_like(tx)
+            tz[:] = np.maximum(-oz * iz, (room.wall_height - oz) * iz)
+        dz2 = np.empty_like(tx)
+        dz2[:] = dz_row
         txy = np.minimum(tx, ty)
         t = np.minimum(txy, tz)
         on_z = tz <= txy
         on_x = tx <= ty
-        hx, hy, hz = ox + t * dx, oy + t * dy, oz + t * dz
-        walls = np.where(on_x, (dx > 0).astype(np.int16) + _WALL_W, (dy > 0).astype(np.int16) + _WALL_S)
+        hx, hy, hz = ox + t * dx, oy + t * dy, oz + t * dz2
+        i16 = np.int16
+        # walls: west/east by the sign of dx, south/north by the sign of dy
+        wall_x = (dx > 0).astype(i16)
+        wall_x += _WALL_W
+        walls = (dy > 0).astype(i16)
+        walls += _WALL_S
+        wall_x -= walls
+        wall_x *= on_x
+        walls += wall_x
         inv_tile = 1.0 / room.floor.tile
         # Hit points on the floor lie inside the room (x, y >= 0), so truncation is floor().
         chk = ((hx * inv_tile).astype(np.int32) + (hy * inv_tile).astype(np.int32)) & 1
-        ids = np.where(on_z, np.where(dz < 0, chk.astype(np.int16) + _FLOOR_A, np.int16(_CEILING)), walls)
+        down_row = (dz_row < 0).astype(i16)  # (H, 1)
+        # on the floor: checker row; else ceiling
+        flat = (chk.astype(i16) + (_FLOOR_A - _CEILING)) * down_row + i16(_CEILING)
+        flat -= walls
+        flat *= on_z
+        ids = walls
+        ids += flat
         for c in self.world.spec.cliffs:
-            inside = on_z & (dz < 0) & (np.abs(hx - c.x) <= c.size[0] / 2) & (np.abs(hy - c.y) <= c.size[1] / 2)
+            inside = on_z & (dz2 < 0) & (np.abs(hx - c.x) <= c.size[0] / 2) & (np.abs(hy - c.y) <= c.size[1] / 2)
             ids[inside] = _CLIFF_ID
         if room.wall_texture:
-            along = np.where(on_x, hy, hx)
-            panels = ((along * (1.0 / 0.6)).astype(np.int32) + (hz * (1.0 / 0.4)).astype(np.int32)) & 1
-            shade = np.float32(1.0) - np.float32(0.07) * panels.astype(np.float32)
-            shade[hz < 0.08] = 0.75  # skirting board
-            shade[on_z] = 1.0
+            # code per pixel: 0/1 panel off/on, 2 skirting board, 3 floor or ceiling; shade from a table
+            k = 1.0 / 0.6
+            along_y = (hy * k).astype(np.int32)
+            along_x = (hx * k).astype(np.int32)
+            along_y -= along_x
+            along_y *= on_x
+            along_x += along_y  # the coordinate along the wall: y on the x-walls, x on the y-walls
+            along_x += (hz * (1.0 / 0.4)).astype(np.int32)
+            code = (along_x & 1).astype(np.int8)
+            np.maximum(code, (hz < 0.08).view(np.int8) * np.int8(2), out=code)
+            np.maximum(code, on_z.view(np.int8) * np.int8(3), out=code)
+            shade = self._shade_lut.take(code)
         else:
             shade = np.ones(t.shape, np.float32)
-        return t.astype(np.float32, copy=False), ids.astype(np.int16, copy=False), shade
+        return t.astype(np.float32, copy=False), ids, shade
 
     def _background_palette(self) -> list[tuple[float, float, float]]:
         """BGR rows for the room surfaces, each pre-shaded by its (inward) normal."""
@@ -250,11 +330,11 @@ class Renderer:
         rows[_CLIFF_ID] = lit(_CLIFF, (0, 0, 1))
         return rows
 
-    def _target_objects(self, cam: CameraPose):
+    def _target_objects(self, scene: Scene):
         """(shape function, params, RGB colour, target index or -1, bounding centre, bounding radius)."""
-        w = self.world
+        cam = scene.camera
         out = []
-        for i, tg in enumerate(w.targets):
+        for i, tg in enumerate(scene.targets):
             if not tg.visible:
                 continue
             r = tg.size / 2.0
@@ -282,11 +362,11 @@ class Renderer:
                 out.append(("sphere", (hc, hr), _SKIN, -1, hc, hr))
         return out
 
-    def _static_objects(self):
-        """Obstacles, occluders and distractors now present, in the same tuple form as `_target_objects`."""
+    def _static_objects(self, scene: Scene):
+        """Obstacles, occluders and distractors present in the scene, in the same tuple form as `_target_objects`."""
         w = self.world
         out = []
-        for ob in w.active_obstacles():
+        for ob in scene.obstacles:
             if ob.shape == "box":
                 lo, hi = _box_lohi(ob)
                 c = tuple((lo[k] + hi[k]) / 2 for k in range(3))
@@ -295,7 +375,7 @@ class Renderer:
                 c = (ob.x, ob.y, ob.height / 2)
                 out.append(("cylinder", (ob.x, ob.y, ob.radius, 0.0, ob.height), ob.colour, -1, c,
                             math.hypot(ob.radius, ob.height / 2)))
-        for oc in w.active_occluders():
+        for oc in scene.occluders:
             p0, p1 = _panel_ends(oc)
             c = (oc.x, oc.y, (oc.bottom + oc.height) / 2)
             out.append(("panel", (p0, p1, oc.bottom, oc.height), oc.colour, -1, c,
@@ -347,10 +427,10 @@ class Renderer:
             return None
         return x0, y0, x1, y1
 
-    def _truth(self, now, cam, fwd, right, down, intr, ids, target_ids) -> FrameTruth:
-        w = self.world
+    def _truth(self, scene: Scene, fwd, right, down, intr, ids, target_ids) -> FrameTruth:
+        cam = scene.camera
         out = []
-        for i, tg in enumerate(w.targets):
+        for i, tg in enumerate(scene.targets):
             v = (tg.x - cam.x, tg.y - cam.y, tg.z - cam.z)
             zc = v[0] * fwd[0] + v[1] * fwd[1] + v[2] * fwd[2]
             centre = None
@@ -369,7 +449,7 @@ class Renderer:
                     box = (x0 + int(cols[0]), y0 + int(rows[0]), int(cols[-1] - cols[0] + 1),
                            int(rows[-1] - rows[0] + 1))
                 frac = npx / sil if sil else 0.0
-            bearing = wrap_angle(math.atan2(v[1], v[0]) - w.body.theta)
+            bearing = wrap_angle(math.atan2(v[1], v[0]) - scene.body_theta)
             out.append(TargetPixels(tg.name, box, centre, math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2), bearing,
                                     wrap_angle(math.atan2(v[1], v[0]) - cam.yaw), frac, npx))
-        return FrameTruth(now, cam, tuple(out))
+        return FrameTruth(scene.time, cam, tuple(out))

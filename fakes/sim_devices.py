@@ -26,7 +26,7 @@ from drivers.interfaces import DriveBase, FrameSource, PanTilt
 from drivers.types import (BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState,
                            Pose2D, RangeReading)
 from fakes.kinematics import wrap_angle
-from fakes.render import Renderer
+from fakes.render import Renderer, Scene
 from fakes.world import World
 
 log = logging.getLogger(__name__)
@@ -230,7 +230,13 @@ class SimBase(DriveBase):
 
 
 class SimCamera(FrameSource):
-    """A camera rendering the world at `fps` on the shared clock, with optional aligned depth."""
+    """A camera rendering the world at `fps` on the shared clock, with optional aligned depth.
+
+    It captures at its frame rate (every 1/fps s the scene is taken, the frame counted and stamped),
+    but draws a captured frame only when `latest()` hands it out: a 30 fps camera read by a 20 Hz loop
+    skips drawing the third of its frames nobody sees. A drawn frame is bit-identical to drawing it at
+    capture (`fakes.render.Scene`).
+    """
 
     def __init__(self, world: World, clock: Clock, width: int, height: int, hfov: float, fps: float,
                  depth: bool = False, name: str = "sim-camera", zoom_ratio: float = 4.0) -> None:
@@ -243,6 +249,7 @@ class SimCamera(FrameSource):
         self._intrinsics = Intrinsics.from_fov(int(width), int(height), float(hfov))
         self._renderer: Renderer | None = None
         self._frame: Frame | None = None
+        self._captured: tuple[Scene, int, float, float, bool] | None = None  # not drawn yet: scene, seq, head
         self._seq = 0
         self._next_due: float | None = None
 
@@ -281,16 +288,20 @@ class SimCamera(FrameSource):
             self._next_due = now + period
         assert self._renderer is not None
         head = self.world.head
-        img, depth, truth = self._renderer.render(now)
         self._seq += 1
-        self._frame = Frame(image=img, timestamp=now, seq=self._seq,
-                            intrinsics=self._renderer.intrinsics_at(head.zoom), pan=head.pan, tilt=head.tilt,
-                            camera_moving=head.moving, depth=depth if self._depth else None, truth=truth)
+        self._captured = (self._renderer.capture(now), self._seq, head.pan, head.tilt, head.moving)
 
     def latest(self) -> Frame | None:
         self._check_not_closed()
         if ("camera", "error") in self.world.active_faults(self.clock.now()):
             raise DeviceError(f"{self.name}: simulated camera fault (world file `faults:`)")
+        if self._captured is not None:
+            assert self._renderer is not None
+            (scene, seq, pan, tilt, moving), self._captured = self._captured, None
+            img, depth, truth = self._renderer.draw(scene)
+            self._frame = Frame(image=img, timestamp=scene.time, seq=seq,
+                                intrinsics=self._renderer.intrinsics_at(scene.zoom), pan=pan, tilt=tilt,
+                                camera_moving=moving, depth=depth if self._depth else None, truth=truth)
         return self._frame
 
 

@@ -12,6 +12,7 @@ from drivers.clock import SimClock
 from drivers.errors import DeviceClosed, DeviceError
 from drivers.interfaces import Pollable
 from drivers.types import DriveLimits, PanTiltLimits, Pose2D
+from fakes.render import Renderer
 from fakes.sim_devices import SimBase, SimCamera, SimPanTilt, lockstep
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict
@@ -180,6 +181,51 @@ def test_camera_captures_at_its_rate_with_truth_and_depth():
         assert f.image.shape == (120, 160, 3) and f.depth.shape == (120, 160)
         assert f.truth.timestamp == f.timestamp and f.truth.target("ball").visible_fraction == 1.0
         assert f.intrinsics == cam.intrinsics
+
+
+def test_camera_draws_only_the_frames_it_hands_out_and_each_equals_an_immediate_render():
+    """30 fps read at 10 Hz: every frame is captured (counted, stamped, its noise drawn) but only the
+    read ones are drawn, and each is bit for bit the frame a renderer drawing at capture makes."""
+    spec = load_world(DEFAULT_WORLD)
+    world, twin = World(spec), World(spec)
+    clock = SimClock()
+    eager = Renderer(twin, 80, 60, math.radians(60))
+    with SimCamera(world, clock, 80, 60, math.radians(60), fps=30, depth=True) as cam:
+        draws = []
+        inner = cam.renderer.draw
+        cam.renderer.draw = lambda scene: draws.append(scene.time) or inner(scene)
+        expected = {}
+        for i in range(60):  # 0.6 s at 100 Hz, the robot turning so the static layer is redrawn too
+            world.body.command(0.2, 0.8)
+            twin.body.command(0.2, 0.8)
+            now = lockstep(world, clock, 0.01, [cam])
+            twin.step(0.01)
+            if cam._captured is not None and cam._captured[0].time == now:  # captured in this step
+                expected[now] = eager.render(now)
+            if i % 10 == 9:
+                f = cam.latest()
+                img, depth, truth = expected[f.timestamp]
+                assert np.array_equal(f.image, img) and np.array_equal(f.depth, depth) and f.truth == truth
+        assert len(expected) == 18 and cam.latest().seq == 18  # every frame captured...
+        assert len(draws) == 6  # ...six drawn
+
+
+def test_camera_effects_run_on_the_composited_frame_of_each_drawn_frame_before_the_noise():
+    world = World(world_from_dict({"camera_noise": {"sigma": 0.0}}))
+    clock = SimClock()
+    plain = Renderer(World(world.spec), 40, 30, 1.0).render(0.0)[0]
+    seen = []
+
+    def dim(img, scene):
+        seen.append((img.dtype, img.shape, scene.time))
+        return img * np.float32(0.5)
+
+    with SimCamera(world, clock, 40, 30, 1.0, fps=10) as cam:
+        cam.renderer.effects.append(dim)
+        cam.poll(0.0)
+        f = cam.latest()
+        assert seen == [(np.float32, (30, 40, 3), 0.0)] and cam.latest() is f  # once per drawn frame
+        assert abs(f.image.astype(float) - plain.astype(float) / 2).max() <= 1.0
 
 
 def test_camera_freeze_and_error():
