@@ -44,7 +44,8 @@ class TargetPixels:
     `centre` (u, v) is its true centre projected (None: behind the camera); `distance` m camera to
     centre; `bearing` rad relative to the robot heading and `camera_bearing` relative to the optical
     axis (+ left); `visible_fraction` of its in-image silhouette not hidden by something nearer.
-    For a person the coloured shirt (torso) is the target part."""
+    For a person the coloured shirt (torso) is the target part. `speed` (m/s) is how fast it moves
+    over the floor at capture, `x`/`y` where it is in the world (m)."""
 
     name: str
     box: tuple[int, int, int, int] | None
@@ -54,6 +55,9 @@ class TargetPixels:
     camera_bearing: float
     visible_fraction: float
     pixels: int
+    speed: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -451,5 +455,5 @@ class Renderer:
                 frac = npx / sil if sil else 0.0
             bearing = wrap_angle(math.atan2(v[1], v[0]) - scene.body_theta)
             out.append(TargetPixels(tg.name, box, centre, math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2), bearing,
-                                    wrap_angle(math.atan2(v[1], v[0]) - cam.yaw), frac, npx))
+                                    wrap_angle(math.atan2(v[1], v[0]) - cam.yaw), frac, npx, tg.speed, tg.x, tg.y))
         return FrameTruth(scene.time, cam, tuple(out))

@@ -42,6 +42,7 @@ class SimTarget:
     z: float = 0.0  # m, height of the centre ground truth reports
     heading: float = 0.0  # rad, direction of travel
     visible: bool = True
+    speed: float = 0.0  # m/s over the last world step (ground truth for the summary's speed bins)
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,7 @@ class World:
         if dt < 0:
             raise ValueError(f"World.step: dt must be >= 0 s, got {dt}")
         self.time += dt
-        self._update_targets()
+        self._update_targets(dt)
         b = self.body
         px, py = b.x, b.y
         b.blocked = self._front_blocked(self._compute_contacts())
@@ -150,9 +151,11 @@ class World:
         self._contacts = self._compute_contacts()
         b.blocked = self._front_blocked(self._contacts)
 
-    def _update_targets(self) -> None:
+    def _update_targets(self, dt: float = 0.0) -> None:
         for tgt, path in zip(self.targets, self._paths):
+            x0, y0 = tgt.x, tgt.y
             tgt.x, tgt.y, tgt.heading = path.at(self.time)
+            tgt.speed = math.hypot(tgt.x - x0, tgt.y - y0) / dt if dt > 0 else 0.0
             tgt.z = tgt.spec.centre_height
             tgt.visible = _active(tgt.spec, self.time)
 

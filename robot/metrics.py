@@ -2,6 +2,9 @@
 
 Figures come from the simulated world's ground truth when there is one
 (`truth(now) -> (distance, bearing) or None`), otherwise from the percept.
+Whether the target was in the picture and how fast it moved come from the
+ground truth the simulated camera attaches to each frame (`Frame.truth`),
+for the frame each tick used; on hardware those figures are null.
 Distance is the range from the camera to the target's centre, the quantity
 the behaviour holds. The JSON keys are a contract for outside tools; extend
 them, never rename them.
@@ -21,8 +24,17 @@ from robot.loop import TickRecord
 Truth = Callable[[float], "tuple[float, float] | None"]
 
 
+# Lower edges (m/s) of the target-speed bins of `distance_error_by_target_speed`; the last is open-ended.
+# 0.05 m/s separates a still target (a walking person's sway, a rolling ball settling) from a moving one.
+SPEED_BINS = (0.0, 0.05, 0.2, 0.4, 0.6)
+
+
 def _pct(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
+
+
+def _r(v: float | None, nd: int = 4) -> float | None:
+    return None if v is None else round(float(v), nd)
 
 
 @dataclass
@@ -40,12 +52,20 @@ class Metrics:
     times_lost: int = 0
     longest_loss: float = 0.0
     _lost_since: float | None = None
+    _open_loss: float | None = None  # s, a loss still running when the run finished
     _seen: bool = False
     last_time: float = 0.0
     last_record: TickRecord | None = None
     exit_reason: str = "running"
     final_distance_error: float | None = None
     states: dict[str, int] = field(default_factory=dict)
+    ticks_seen: int = 0  # ticks whose percept had the followed target seen (not predicted)
+    tick_count: int = 0
+    view_ticks: int = 0  # ticks whose frame carried ground truth...
+    in_view_ticks: int = 0  # ...and showed some of the target's pixels
+    reacquire_times: list[float] = field(default_factory=list)  # s, each loss that ended with the target seen again
+    # signed distance error (m) per tick, by the target's speed at the tick's frame (bins: SPEED_BINS)
+    speed_bin_errors: list[array] = field(default_factory=lambda: [array("d") for _ in SPEED_BINS])
 
     def __call__(self, rec: TickRecord) -> None:
         now = rec.now
@@ -57,11 +77,18 @@ class Metrics:
         target = rec.percept.followed if rec.percept is not None else None
         if target is not None and target.predicted:  # coasting on a prediction is not seeing it
             target = None
+        self.tick_count += 1
+        seen_truth = self._frame_truth(rec)
+        if seen_truth is not None:
+            self.view_ticks += 1
+            self.in_view_ticks += seen_truth.pixels > 0
         if target is not None:
+            self.ticks_seen += 1
             if self.acquired_at is None:
                 self.acquired_at = now
             if self._lost_since is not None:
                 self.longest_loss = max(self.longest_loss, now - self._lost_since)
+                self.reacquire_times.append(now - self._lost_since)
                 self._lost_since = None
         elif self.acquired_at is not None and self._lost_since is None:
             self._lost_since = now
@@ -76,11 +103,39 @@ class Metrics:
         self.final_distance_error = dist - self.set_distance
         self.distance_errors.append(abs(dist - self.set_distance))
         self.bearing_errors.append(abs(math.degrees(bearing)))
+        if seen_truth is not None:
+            k = max(i for i, lo in enumerate(SPEED_BINS) if seen_truth.speed >= lo)
+            self.speed_bin_errors[k].append(dist - self.set_distance)
+
+    @staticmethod
+    def _frame_truth(rec: TickRecord) -> Any:
+        """Ground truth of the scored target (the world's first) in the frame this tick used, if any."""
+        truth = getattr(rec.frame, "truth", None) if rec.frame is not None else None
+        targets = getattr(truth, "targets", None)
+        return targets[0] if targets else None
+
+    def _speed_bins(self) -> list[dict[str, Any]]:
+        out = []
+        for k, errs in enumerate(self.speed_bin_errors):
+            if not errs:
+                continue
+            a = np.abs(np.asarray(errs))
+            out.append({
+                "speed_min_mps": SPEED_BINS[k],
+                "speed_max_mps": SPEED_BINS[k + 1] if k + 1 < len(SPEED_BINS) else None,
+                "samples": len(errs),
+                "median_m": _r(np.median(a)),
+                "p95_m": _r(np.percentile(a, 95)),
+                "mean_signed_m": _r(np.mean(errs)),
+                "within_tolerance_share": _r(float(np.mean(a <= self.tolerance))),
+            })
+        return out
 
     def finish(self, exit_reason: str) -> None:
         self.exit_reason = exit_reason
         if self._lost_since is not None:
             self.longest_loss = max(self.longest_loss, self.last_time - self._lost_since)
+            self._open_loss = self.last_time - self._lost_since
 
     def summary(self, ticks: int, overruns: int, extra: dict[str, Any] | None = None) -> dict[str, Any]:
         d = self.distance_errors
@@ -104,6 +159,15 @@ class Metrics:
             "overruns": overruns,
             "exit_reason": self.exit_reason,
             "final_distance_error_m": None if self.final_distance_error is None else round(self.final_distance_error, 4),
+            "target_seen_share": round(self.ticks_seen / self.tick_count, 4) if self.tick_count else 0.0,
+            "target_in_view_share": _r(self.in_view_ticks / self.view_ticks) if self.view_ticks else None,
+            "reacquire_time_s": {
+                "count": len(self.reacquire_times),
+                "median": _r(_pct(self.reacquire_times, 50)),
+                "worst": _r(max(self.reacquire_times, default=None)),
+            },
+            "loss_at_end_s": None if self._open_loss is None else round(self._open_loss, 4),
+            "distance_error_by_target_speed": self._speed_bins(),
         }
         if extra:
             out.update(extra)
@@ -124,6 +188,19 @@ def format_summary(s: dict[str, Any]) -> str:
         f"p95 {f(de['p95'], ' m')}, worst {f(de['max'], ' m')}; within tolerance {s['within_tolerance_share'] * 100:.0f} %",
         f"bearing error: median {f(be['median'], ' deg', 1)}, p95 {f(be['p95'], ' deg', 1)}",
         f"times lost: {s['times_lost']} (longest {f(s['longest_loss_s'], ' s')})",
+    ]
+    if "reacquire_time_s" in s:
+        ra = s["reacquire_time_s"]
+        view = s.get("target_in_view_share")
+        lines.append(f"target seen {s['target_seen_share'] * 100:.0f} % of ticks"
+                     + ("" if view is None else f", in view {view * 100:.0f} %")
+                     + f"; re-acquired {ra['count']}x: median {f(ra['median'], ' s')}, worst {f(ra['worst'], ' s')}")
+        for b in s.get("distance_error_by_target_speed", []):
+            top = "" if b["speed_max_mps"] is None else f"-{b['speed_max_mps']:.2f}"
+            lines.append(f"  target at {b['speed_min_mps']:.2f}{top} m/s ({b['samples']} samples): distance error "
+                         f"median {f(b['median_m'], ' m')}, mean signed {f(b['mean_signed_m'], ' m', 3)}, "
+                         f"within tolerance {b['within_tolerance_share'] * 100:.0f} %")
+    lines += [
         f"ticks: {s['ticks']}, overrun: {s['overruns']}",
     ]
     if "time_factor" in s:

@@ -65,6 +65,21 @@ def test_target_reaches_each_waypoint_at_the_stated_speed():
     assert heading == pytest.approx(math.pi / 2)
 
 
+def test_target_speed_is_ground_truth_over_each_step_and_reaches_the_frame_truth():
+    w = _world({"robot": {"x": 1.0, "y": 3.0}, "targets": [
+        {"name": "ball", "shape": "ball", "colour": [220, 30, 30], "size": 0.2,
+         "path": {"waypoints": [[3.0, 3.0], [5.0, 3.0]], "speed": 0.4, "start_delay": 1.0}}]})
+    assert w.targets[0].speed == 0.0
+    for _ in range(50):
+        w.step(0.01)
+    assert w.targets[0].speed == 0.0  # waiting out its start delay
+    for _ in range(100):
+        w.step(0.01)
+    assert w.targets[0].speed == pytest.approx(0.4)
+    tp = Renderer(w, 80, 60, math.radians(60)).render(w.time)[2].target(0)
+    assert tp.speed == pytest.approx(0.4) and (tp.x, tp.y) == (w.targets[0].x, w.targets[0].y)
+
+
 def test_looping_path_comes_back_and_repeats():
     path = ScriptedPath(PathSpec(waypoints=[(1, 1), (3, 1), (3, 2)], speed=1.0, loop=True))
     lap = 2.0 + 1.0 + math.hypot(2, 1)
