@@ -31,6 +31,8 @@ from fakes.world_file import ObstacleSpec, OccluderSpec
 
 _LIGHT = np.array([0.35, -0.25, 0.90]) / np.linalg.norm([0.35, -0.25, 0.90])  # from above, a little east
 _NEAR = 0.01  # m
+_CLIP = 1e-6  # m: the primitives hit only at depths past their epsilon (fakes.shapes), so nothing nearer is drawn
+_PAIRS = {n: tuple(np.array(ij) for ij in zip(*[(i, j) for i in range(n) for j in range(i + 1, n)])) for n in (4, 8)}
 _SKIN = (225, 185, 150)
 _TROUSERS = (45, 45, 65)
 _CLIFF = (15, 15, 15)
@@ -104,6 +106,22 @@ class Scene:
 # quantisation) and the scene it shows, and returns the frame (in place or new). Effects run in order
 # on every drawn frame, after compositing and before the sensor noise; see `Renderer.effects`.
 CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
+
+
+def _corners(kind: str, params) -> np.ndarray:
+    """Vertices (world, m) of a convex hull around one primitive: a panel's four, else its bounding box's eight."""
+    if kind == "panel":
+        p0, p1, z0, z1 = params
+        return np.array([(p0[0], p0[1], z0), (p0[0], p0[1], z1), (p1[0], p1[1], z0), (p1[0], p1[1], z1)], float)
+    if kind == "box":
+        lo, hi = params
+    elif kind == "cylinder":
+        cx, cy, r, z0, z1 = params
+        lo, hi = (cx - r, cy - r, z0), (cx + r, cy + r, z1)
+    else:  # sphere (c, r) and disc (c, n, r): the cube around the sphere
+        c, r = params[0], params[-1]
+        lo, hi = tuple(c[k] - r for k in range(3)), tuple(c[k] + r for k in range(3))
+    return np.array([(x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])], float)
 
 
 def _bgr(rgb) -> tuple[float, float, float]:
@@ -228,7 +246,12 @@ class Renderer:
     def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette):
         """Z-buffer one primitive into the buffers inside its screen box; (id, box, silhouette pixels) or None."""
         kind, params, colour, _tidx, centre, radius = obj
-        box = self._screen_box(cam, *axes, intr, centre, radius)
+        if kind in ("sphere", "disc"):
+            box = self._screen_box(cam, *axes, intr, centre, radius)
+            if box == (0, 0, self.width, self.height):  # near or reaching behind the camera: bound its cube
+                box = self._hull_box(cam, *axes, intr, _corners(kind, params))
+        else:
+            box = self._hull_box(cam, *axes, intr, _corners(kind, params))
         if box is None:
             return None
         x0, y0, x1, y1 = box
@@ -409,6 +432,42 @@ class Renderer:
                 lo, hi = (ds.x - s / 2, ds.y - s / 2, zc - s / 2), (ds.x + s / 2, ds.y + s / 2, zc + s / 2)
                 out.append(("box", (lo, hi), ds.colour, -1, (ds.x, ds.y, zc), s * 0.87))
         return out
+
+    def _hull_box(self, cam, fwd, right, down, intr, corners: np.ndarray):
+        """Pixel bounds [x0, x1) x [y0, y1) of the projection of a convex hull of `corners` (world, m), or None.
+
+        Why: a bounding sphere's box is loose for a long panel or a tall cylinder, and when the sphere
+        reaches behind the camera it can only say "the whole image", so an obstacle beside the robot
+        cost a full-frame intersection. Here the hull is clipped at the depth below which nothing is
+        drawn (every vertex in front, and each crossing of the clip plane on a segment between two
+        vertices), which bounds every pixel the shape can hit.
+        """
+        v = corners - np.array((cam.x, cam.y, cam.z))
+        cc = v @ np.array((right, down, fwd)).T  # camera frame: x right, y down, z along the optical axis
+        z = cc[:, 2]
+        front = z > _CLIP
+        if not front.any():
+            return None
+        pts = cc[front]
+        if not front.all():
+            i, j = _PAIRS[len(corners)]
+            zi, zj = z[i], z[j]
+            cross = (zi - _CLIP) * (zj - _CLIP) < 0.0
+            i, j = i[cross], j[cross]
+            f = (_CLIP - z[i]) / (z[j] - z[i])
+            cut = cc[i] + f[:, None] * (cc[j] - cc[i])
+            cut[:, 2] = _CLIP
+            pts = np.concatenate([pts, cut])
+        u = intr.cx + intr.fx * pts[:, 0] / pts[:, 2]
+        w = intr.cy + intr.fy * pts[:, 1] / pts[:, 2]
+        u0, u1, v0, v1 = float(u.min()), float(u.max()), float(w.min()), float(w.max())
+        if u1 < -2 or v1 < -2 or u0 > self.width + 1 or v0 > self.height + 1:
+            return None
+        x0, x1 = max(0, int(math.floor(u0)) - 1), min(self.width, int(math.ceil(u1)) + 2)
+        y0, y1 = max(0, int(math.floor(v0)) - 1), min(self.height, int(math.ceil(v1)) + 2)
+        if x0 >= x1 or y0 >= y1:
+            return None
+        return x0, y0, x1, y1
 
     def _screen_box(self, cam, fwd, right, down, intr, centre, radius):
         """Pixel bounds [x0, x1) x [y0, y1) that contain a sphere's projection (whole image if it is very near)."""

@@ -255,3 +255,38 @@ def test_render_time_is_measured_and_reported(record_property):
     for k, ms in figures.items():
         record_property(f"render_ms_{k}", round(ms, 2))
         log.warning("render %s: %.2f ms/frame", k, ms)
+
+
+def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_appear(monkeypatch):
+    """A crate beside the robot straddles the camera plane: its bounding sphere could only say "the whole
+    image". The clipped hull bounds it to where it can show, and the picture is the one a whole-image
+    intersection of every object gives."""
+    data = {"robot": {"x": 2.0, "y": 3.0, "theta": 0.0}, "camera_noise": {"sigma": 0.0},
+            "obstacles": [{"shape": "box", "x": 2.3, "y": 2.5, "size": [1.4, 0.3], "height": 0.8},
+                          {"shape": "cylinder", "x": 2.4, "y": 3.6, "radius": 0.5, "height": 1.0}],
+            "occluders": [{"x": 3.5, "y": 3.2, "width": 1.2, "height": 1.0, "angle": 0.6}],
+            "targets": [_ball(3.2, 2.9)]}
+    import fakes.shapes as shapes
+
+    sizes: dict[str, list[int]] = {}
+    for kind in ("box", "cylinder", "panel", "sphere"):
+        inner = getattr(shapes, kind)
+
+        def spy(o, dx, *rest, _inner=inner, _kind=kind):
+            sizes.setdefault(_kind, []).append(dx.size)
+            return _inner(o, dx, *rest)
+
+        monkeypatch.setattr(shapes, kind, spy)
+    w = _world(**{k: v for k, v in data.items() if k not in ("robot", "targets", "camera_noise")},
+               robot=(2.0, 3.0, 0.0), targets=data["targets"], noise=0.0)
+    w.head.height = 0.4
+    img, depth, truth = Renderer(w, W, H, HFOV).render(0.0)
+    assert max(sizes["box"]) < W * H / 4 and max(sizes["cylinder"]) < W * H / 2  # not the whole frame
+    sizes.clear()
+    brute = Renderer(w, W, H, HFOV)
+    brute._hull_box = lambda *a: (0, 0, W, H)
+    brute._screen_box = lambda *a: (0, 0, W, H)
+    img2, depth2, truth2 = brute.render(0.0)
+    assert min(sizes["box"]) == W * H  # the reference really intersected everything everywhere
+    assert np.array_equal(img, img2) and np.array_equal(depth, depth2) and truth == truth2
+    assert truth.target("ball").pixels > 0
