@@ -103,7 +103,8 @@ class Scene:
 
 
 # A camera effect takes the composited frame (float32 BGR, H x W x 3, linear 0..255 before noise and
-# quantisation) and the scene it shows, and returns the frame (in place or new). Effects run in order
+# quantisation) and the scene it shows, and returns the frame (in place or new; the array it is given is
+# reused for the next frame, so an effect that keeps state copies what it keeps). Effects run in order
 # on every drawn frame, after compositing and before the sensor noise; see `Renderer.effects`.
 CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
 
@@ -145,6 +146,7 @@ class Renderer:
         self._grid_cache: dict[float, tuple[np.ndarray, np.ndarray, Intrinsics]] = {}
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
         # wall shading by texture code (see _room): panel off, panel on, skirting board, floor/ceiling
+        self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
         self._shade_lut = np.array([1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0], np.float32)
         n = self.width * self.height * 3
         self._noise_extra = max(1024, n // 2)
@@ -200,8 +202,12 @@ class Renderer:
         fwd = (cp * cy_, cp * sy_, sp)
         right = (sy_, -cy_, 0.0)
         down = (sp * cy_, sp * sy_, -cp)
-        dx = a[None, :] * np.float32(right[0]) + b[:, None] * np.float32(down[0]) + np.float32(fwd[0])
-        dy = a[None, :] * np.float32(right[1]) + b[:, None] * np.float32(down[1]) + np.float32(fwd[1])
+        B = self._buffers((self.height, self.width))
+        dx, dy = B["dx"], B["dy"]  # a * right + b * down + fwd, summed in that order
+        np.add((a * np.float32(right[0]))[None, :], (b * np.float32(down[0]))[:, None], out=dx)
+        dx += np.float32(fwd[0])
+        np.add((a * np.float32(right[1]))[None, :], (b * np.float32(down[1]))[:, None], out=dy)
+        dy += np.float32(fwd[1])
         dz = np.broadcast_to(b[:, None] * np.float32(down[2]) + np.float32(fwd[2]), dx.shape)
         o = (cam.x, cam.y, cam.z)
 
@@ -212,9 +218,9 @@ class Renderer:
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
 
-        img = np.take(np.asarray(palette, np.float32), ids, axis=0)
-        gain = shade * np.float32(scene.light_gain)
-        cv2.multiply(img, cv2.merge([gain, gain, gain]), dst=img)
+        img = np.take(np.asarray(palette, np.float32), ids, axis=0, out=B["img"])
+        gain = np.multiply(shade, np.float32(scene.light_gain), out=B["gain"])
+        cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
         for effect in self.effects:
             img = effect(img, scene)
         if scene.noise_offset is not None:
@@ -241,7 +247,10 @@ class Renderer:
                 self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette)
             self._static = (key, zbuf, ids, shade, palette)
         _, zbuf, ids, shade, palette = self._static
-        return zbuf.copy(), ids.copy(), shade.copy(), list(palette)
+        B = self._buffers(ids.shape)
+        np.copyto(B["frame_ids"], ids)
+        np.copyto(B["frame_shade"], shade)
+        return zbuf.copy(), B["frame_ids"], B["frame_shade"], list(palette)
 
     def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette):
         """Z-buffer one primitive into the buffers inside its screen box; (id, box, silhouette pixels) or None."""
@@ -270,6 +279,30 @@ class Renderer:
             shade[sub] = np.where(hit, lam.astype(np.float32), shade[sub])
         return oid, x0, y0, x1, y1, silhouette
 
+    def _buffers(self, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+        """Work arrays for one image size, kept between frames.
+
+        Why: a 320 x 240 float array is 300 KB, above the size the C allocator
+        serves from its heap, so each temporary was mapped fresh from the kernel
+        and its pages faulted in, which cost as much as the arithmetic itself.
+        The room pass writes into these instead (`out=`).
+        """
+        buf = self._work.get(shape)
+        if buf is None:
+            f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "gain",
+                   "frame_shade")
+            buf = {k: np.empty(shape, np.float32) for k in f32}
+            buf.update({k: np.empty(shape, np.int16) for k in ("wall_x", "walls", "flat")})
+            buf.update({k: np.empty(shape, np.int32) for k in ("i1", "i2")})
+            buf.update({k: np.empty(shape, bool) for k in ("on_z", "on_x", "b1")})
+            buf.update({k: np.empty(shape, np.int8) for k in ("code", "c1")})
+            buf["shade"] = np.empty(shape, np.float32)
+            buf["frame_ids"] = np.empty(shape, np.int16)
+            buf["img"] = np.empty(shape + (3,), np.float32)
+            buf["gain3"] = np.empty(shape + (3,), np.float32)
+            self._work = {shape: buf}
+        return buf
+
     def _room(self, o, dx, dy, dz):
         """Exit point of each ray from the room box: floor (checker), walls (panelled), ceiling.
 
@@ -278,40 +311,59 @@ class Renderer:
 
         Written for speed without changing a pixel: `dz` varies by row only, so its part is
         computed per row; selections are integer arithmetic on boolean masks and a lookup
-        table instead of `np.where` and masked stores (several times slower in numpy), while
-        every floating-point value is the same expression on the same operands as before.
+        table instead of `np.where` and masked stores (several times slower in numpy); every
+        array is a kept work buffer (`_buffers`); and every floating-point value is the same
+        expression on the same operands as a plain numpy version would compute.
+        The returned arrays are work buffers too: the static layer owns them until the next pass.
         """
         room = self.world.spec.room
         ox, oy, oz = o
+        B = self._buffers(dx.shape)
+        ix, iy, tx, ty, tz, tmp = B["ix"], B["iy"], B["tx"], B["ty"], B["tz"], B["tmp"]
         dz_row = np.ascontiguousarray(dz[:, :1])  # (H, 1): one value per row
         with np.errstate(divide="ignore", invalid="ignore"):
-            ix, iy, iz = 1.0 / dx, 1.0 / dy, 1.0 / dz_row
-            tx = np.maximum(-ox * ix, (room.width - ox) * ix)
-            ty = np.maximum(-oy * iy, (room.depth - oy) * iy)
-            tz = np.empty_like(tx)
+            np.divide(1.0, dx, out=ix)
+            np.divide(1.0, dy, out=iy)
+            iz = 1.0 / dz_row
+            # tx = max(-ox / dx, (width - ox) / dx), each as a product with the reciprocal
+            np.maximum(np.multiply(ix, -ox, out=tx), np.multiply(ix, room.width - ox, out=tmp), out=tx)
+            np.maximum(np.multiply(iy, -oy, out=ty), np.multiply(iy, room.depth - oy, out=tmp), out=ty)
             tz[:] = np.maximum(-oz * iz, (room.wall_height - oz) * iz)
-        dz2 = np.empty_like(tx)
+        dz2 = B["dz2"]
         dz2[:] = dz_row
-        txy = np.minimum(tx, ty)
-        t = np.minimum(txy, tz)
-        on_z = tz <= txy
-        on_x = tx <= ty
-        hx, hy, hz = ox + t * dx, oy + t * dy, oz + t * dz2
+        txy, t, hx, hy, hz = B["txy"], B["t"], B["hx"], B["hy"], B["hz"]
+        np.minimum(tx, ty, out=txy)
+        np.minimum(txy, tz, out=t)
+        on_z = np.less_equal(tz, txy, out=B["on_z"])
+        on_x = np.less_equal(tx, ty, out=B["on_x"])
+        np.add(np.multiply(t, dx, out=hx), ox, out=hx)
+        np.add(np.multiply(t, dy, out=hy), oy, out=hy)
+        np.add(np.multiply(t, dz2, out=hz), oz, out=hz)
         i16 = np.int16
         # walls: west/east by the sign of dx, south/north by the sign of dy
-        wall_x = (dx > 0).astype(i16)
+        b1 = B["b1"]
+        wall_x, walls = B["wall_x"], B["walls"]
+        np.copyto(wall_x, np.greater(dx, 0, out=b1))
         wall_x += _WALL_W
-        walls = (dy > 0).astype(i16)
+        np.copyto(walls, np.greater(dy, 0, out=b1))
         walls += _WALL_S
         wall_x -= walls
         wall_x *= on_x
         walls += wall_x
         inv_tile = 1.0 / room.floor.tile
         # Hit points on the floor lie inside the room (x, y >= 0), so truncation is floor().
-        chk = ((hx * inv_tile).astype(np.int32) + (hy * inv_tile).astype(np.int32)) & 1
+        i1, i2 = B["i1"], B["i2"]
+        np.copyto(i1, np.multiply(hx, inv_tile, out=tmp), casting="unsafe")
+        np.copyto(i2, np.multiply(hy, inv_tile, out=tmp), casting="unsafe")
+        i1 += i2
+        i1 &= 1
         down_row = (dz_row < 0).astype(i16)  # (H, 1)
         # on the floor: checker row; else ceiling
-        flat = (chk.astype(i16) + (_FLOOR_A - _CEILING)) * down_row + i16(_CEILING)
+        flat = B["flat"]
+        np.copyto(flat, i1, casting="unsafe")
+        flat += i16(_FLOOR_A - _CEILING)
+        flat *= down_row
+        flat += i16(_CEILING)
         flat -= walls
         flat *= on_z
         ids = walls
@@ -319,22 +371,28 @@ class Renderer:
         for c in self.world.spec.cliffs:
             inside = on_z & (dz2 < 0) & (np.abs(hx - c.x) <= c.size[0] / 2) & (np.abs(hy - c.y) <= c.size[1] / 2)
             ids[inside] = _CLIFF_ID
+        shade = B["shade"]
         if room.wall_texture:
             # code per pixel: 0/1 panel off/on, 2 skirting board, 3 floor or ceiling; shade from a table
             k = 1.0 / 0.6
-            along_y = (hy * k).astype(np.int32)
-            along_x = (hx * k).astype(np.int32)
-            along_y -= along_x
-            along_y *= on_x
-            along_x += along_y  # the coordinate along the wall: y on the x-walls, x on the y-walls
-            along_x += (hz * (1.0 / 0.4)).astype(np.int32)
-            code = (along_x & 1).astype(np.int8)
-            np.maximum(code, (hz < 0.08).view(np.int8) * np.int8(2), out=code)
-            np.maximum(code, on_z.view(np.int8) * np.int8(3), out=code)
-            shade = self._shade_lut.take(code)
+            np.copyto(i1, np.multiply(hy, k, out=tmp), casting="unsafe")  # along y on the x-walls
+            np.copyto(i2, np.multiply(hx, k, out=tmp), casting="unsafe")  # along x on the y-walls
+            i1 -= i2
+            i1 *= on_x
+            i1 += i2
+            np.copyto(i2, np.multiply(hz, 1.0 / 0.4, out=tmp), casting="unsafe")
+            i1 += i2
+            i1 &= 1
+            code, c1 = B["code"], B["c1"]
+            np.copyto(code, i1, casting="unsafe")
+            np.multiply(np.less(hz, 0.08, out=b1).view(np.int8), np.int8(2), out=c1)
+            np.maximum(code, c1, out=code)
+            np.multiply(on_z.view(np.int8), np.int8(3), out=c1)
+            np.maximum(code, c1, out=code)
+            self._shade_lut.take(code, out=shade)
         else:
-            shade = np.ones(t.shape, np.float32)
-        return t.astype(np.float32, copy=False), ids, shade
+            shade.fill(1.0)
+        return t, ids, shade
 
     def _background_palette(self) -> list[tuple[float, float, float]]:
         """BGR rows for the room surfaces, each pre-shaded by its (inward) normal."""
