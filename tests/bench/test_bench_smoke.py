@@ -90,3 +90,35 @@ def test_trim_fake_records_keeps_the_newest_in_lists_and_deques():
     assert trim_fake_records(robot, 3) == 7 + 4
     assert lst == [7, 8, 9] and list(dq) == [4, 5, 6]
     assert trim_fake_records(robot, 3) == 0 and trim_fake_records(None, 3) == 0
+
+
+def test_sim_speed_bench_splits_a_real_run_by_stage_and_restores_the_classes():
+    from bench.bench_sim import STAGES, measure, report
+    from fakes.render import Renderer
+    from fakes.world import World
+
+    render, raycasts = Renderer.draw, World.raycasts
+    r = measure("configs/sim.yaml", duration=2.0)
+    assert Renderer.draw is render and World.raycasts is raycasts  # proxies removed afterwards
+    assert r.sim_s == 2.0 and r.ticks == 40 and r.cpu_s > 0 and r.wall_s > 0
+    assert set(r.split_cpu) <= set(STAGES) and all(v >= 0 for v in r.split_cpu.values())
+    assert r.calls["world step"] == 400  # 2 s of 5 ms physics steps
+    assert r.calls["perception"] == r.frames
+    assert 0 < r.calls["render"] <= r.frames + 1  # frames drawn only when the loop took them
+    assert r.calls["ranges"] > 0 and r.split_cpu["render"] > 0
+    text = report([r])
+    assert "sim.yaml" in text and "real-time factor" in text and "world step" in text
+
+
+def test_stage_clock_charges_each_interval_to_the_innermost_stage():
+    from bench.bench_sim import StageClock
+
+    ticks = iter([0.0, 1.0, 3.0, 6.0, 10.0, 15.0])  # construction, enter a, enter b, leave b, leave a, finish
+    clock = StageClock(perf=lambda: 0.0, cpu=lambda: next(ticks))
+    clock.enter("a")
+    clock.enter("b")
+    clock.leave()
+    clock.leave()
+    clock.finish()
+    assert clock.cpu == {"other": 1.0 + 5.0, "a": 2.0 + 4.0, "b": 3.0}
+    assert clock.calls == {"a": 1, "b": 1}
