@@ -147,7 +147,8 @@ class Renderer:
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
         # wall shading by texture code (see _room): panel off, panel on, skirting board, floor/ceiling
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
-        self._shade_lut = np.array([1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0], np.float32)
+        self._shade_lut = np.zeros(256, np.float32)  # a 256-entry table, as cv2.LUT wants
+        self._shade_lut[:4] = [1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0]
         n = self.width * self.height * 3
         self._noise_extra = max(1024, n // 2)
         sigma = world.spec.camera_noise.sigma
@@ -218,9 +219,7 @@ class Renderer:
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
 
-        img = np.take(np.asarray(palette, np.float32), ids, axis=0, out=B["img"])
-        gain = np.multiply(shade, np.float32(scene.light_gain), out=B["gain"])
-        cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
+        img = self._composite(palette, ids, np.multiply(shade, np.float32(scene.light_gain), out=B["gain"]), B)
         for effect in self.effects:
             img = effect(img, scene)
         if scene.noise_offset is not None:
@@ -230,6 +229,26 @@ class Renderer:
             out = cv2.convertScaleAbs(img)  # img >= 0: rounds and saturates to uint8
         truth = self._truth(scene, fwd, right, down, intr, ids, target_ids)
         return out, zbuf, truth
+
+    @staticmethod
+    def _composite(palette, ids: np.ndarray, gain: np.ndarray, B: dict[str, np.ndarray]) -> np.ndarray:
+        """palette[ids] * gain per pixel and channel (float32 BGR): one 256-entry table per channel.
+
+        cv2.LUT gathers a channel several times faster than numpy's take of palette rows, and each
+        product is the same float32 multiplication, so the frame is the same to the bit.
+        """
+        pal = np.asarray(palette, np.float32)
+        if len(pal) > 256:  # more objects than a table holds: the general gather
+            img = np.take(pal, ids, axis=0, out=B["img"])
+            return cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
+        ids8 = np.copyto(B["ids8"], ids, casting="unsafe") or B["ids8"]
+        lut = B["lut"]
+        chans = (B["ch0"], B["ch1"], B["ch2"])
+        for c, ch in enumerate(chans):
+            lut[:len(pal)] = pal[:, c]
+            cv2.LUT(ids8, lut, dst=ch)
+            cv2.multiply(ch, gain, dst=ch)
+        return cv2.merge(chans, B["img"])
 
     def _static_layer(self, scene: Scene, o, rays, axes, intr):
         """Room plus obstacles, occluders and distractors: redrawn only when the camera or the set changes.
@@ -274,9 +293,9 @@ class Renderer:
         if hit.any():
             amb = self.world.spec.lighting.ambient
             lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * _LIGHT[0] + ny * _LIGHT[1] + nz * _LIGHT[2]))
-            zbuf[sub] = np.where(hit, t, zbuf[sub])
-            ids[sub] = np.where(hit, np.int16(oid), ids[sub])
-            shade[sub] = np.where(hit, lam.astype(np.float32), shade[sub])
+            np.copyto(zbuf[sub], t, where=hit)  # in place, through the views
+            np.copyto(ids[sub], np.int16(oid), where=hit)
+            np.copyto(shade[sub], lam, where=hit, casting="same_kind")
         return oid, x0, y0, x1, y1, silhouette
 
     def _buffers(self, shape: tuple[int, int]) -> dict[str, np.ndarray]:
@@ -300,6 +319,9 @@ class Renderer:
             buf["frame_ids"] = np.empty(shape, np.int16)
             buf["img"] = np.empty(shape + (3,), np.float32)
             buf["gain3"] = np.empty(shape + (3,), np.float32)
+            buf.update({k: np.empty(shape, np.float32) for k in ("ch0", "ch1", "ch2")})
+            buf["ids8"] = np.empty(shape, np.uint8)
+            buf["lut"] = np.zeros(256, np.float32)
             self._work = {shape: buf}
         return buf
 
@@ -338,58 +360,76 @@ class Renderer:
         on_x = np.less_equal(tx, ty, out=B["on_x"])
         np.add(np.multiply(t, dx, out=hx), ox, out=hx)
         np.add(np.multiply(t, dy, out=hy), oy, out=hy)
-        np.add(np.multiply(t, dz2, out=hz), oz, out=hz)
+        # Rows that show a wall and rows that show the floor or ceiling are two bands of the image
+        # (a horizontal surface seen from inside a box is below or above its wall edges in every
+        # column); the wall texture is worked out on the first band, the checker on the second.
+        flat_rows = on_z.any(axis=1)
+        wall_rows = ~on_z.all(axis=1)
+        wr = np.flatnonzero(wall_rows)
+        fr = np.flatnonzero(flat_rows)
+        Wr = slice(int(wr[0]), int(wr[-1]) + 1) if wr.size else slice(0, 0)
+        Fr = slice(int(fr[0]), int(fr[-1]) + 1) if fr.size else slice(0, 0)
         i16 = np.int16
-        # walls: west/east by the sign of dx, south/north by the sign of dy
-        b1 = B["b1"]
-        wall_x, walls = B["wall_x"], B["walls"]
-        np.copyto(wall_x, np.greater(dx, 0, out=b1))
-        wall_x += _WALL_W
-        np.copyto(walls, np.greater(dy, 0, out=b1))
-        walls += _WALL_S
-        wall_x -= walls
-        wall_x *= on_x
-        walls += wall_x
-        inv_tile = 1.0 / room.floor.tile
-        # Hit points on the floor lie inside the room (x, y >= 0), so truncation is floor().
-        i1, i2 = B["i1"], B["i2"]
-        np.copyto(i1, np.multiply(hx, inv_tile, out=tmp), casting="unsafe")
-        np.copyto(i2, np.multiply(hy, inv_tile, out=tmp), casting="unsafe")
-        i1 += i2
-        i1 &= 1
-        down_row = (dz_row < 0).astype(i16)  # (H, 1)
-        # on the floor: checker row; else ceiling
-        flat = B["flat"]
-        np.copyto(flat, i1, casting="unsafe")
-        flat += i16(_FLOOR_A - _CEILING)
-        flat *= down_row
-        flat += i16(_CEILING)
-        flat -= walls
-        flat *= on_z
+        b1, i1, i2, tmp = B["b1"], B["i1"], B["i2"], B["tmp"]
+        wall_x, walls, flat = B["wall_x"], B["walls"], B["flat"]
         ids = walls
-        ids += flat
+        if wr.size:  # walls: west/east by the sign of dx, south/north by the sign of dy
+            wx, w, b = wall_x[Wr], walls[Wr], b1[Wr]
+            np.copyto(wx, np.greater(dx[Wr], 0, out=b))
+            wx += _WALL_W
+            np.copyto(w, np.greater(dy[Wr], 0, out=b))
+            w += _WALL_S
+            wx -= w
+            wx *= on_x[Wr]
+            w += wx
+        if fr.size:  # floor (checker) or ceiling
+            inv_tile = 1.0 / room.floor.tile
+            f, j1, j2, tm = flat[Fr], i1[Fr], i2[Fr], tmp[Fr]
+            # Hit points on the floor lie inside the room (x, y >= 0), so truncation is floor().
+            np.copyto(j1, np.multiply(hx[Fr], inv_tile, out=tm), casting="unsafe")
+            np.copyto(j2, np.multiply(hy[Fr], inv_tile, out=tm), casting="unsafe")
+            j1 += j2
+            j1 &= 1
+            np.copyto(f, j1, casting="unsafe")
+            f += i16(_FLOOR_A - _CEILING)
+            f *= (dz_row[Fr] < 0).astype(i16)  # the ceiling where the row looks up
+            f += i16(_CEILING)
+        # each row: walls only, floor/ceiling only, or both mixed by on_z
+        both = slice(max(Wr.start, Fr.start), min(Wr.stop, Fr.stop))
+        for rows in (slice(0, Wr.start), slice(Wr.stop, self.height)):
+            ids[rows] = flat[rows]  # no wall in these rows
+        if both.start < both.stop:
+            f = flat[both]
+            f -= walls[both]
+            f *= on_z[both]
+            walls[both] += f
         for c in self.world.spec.cliffs:
             inside = on_z & (dz2 < 0) & (np.abs(hx - c.x) <= c.size[0] / 2) & (np.abs(hy - c.y) <= c.size[1] / 2)
             ids[inside] = _CLIFF_ID
         shade = B["shade"]
         if room.wall_texture:
-            # code per pixel: 0/1 panel off/on, 2 skirting board, 3 floor or ceiling; shade from a table
-            k = 1.0 / 0.6
-            np.copyto(i1, np.multiply(hy, k, out=tmp), casting="unsafe")  # along y on the x-walls
-            np.copyto(i2, np.multiply(hx, k, out=tmp), casting="unsafe")  # along x on the y-walls
-            i1 -= i2
-            i1 *= on_x
-            i1 += i2
-            np.copyto(i2, np.multiply(hz, 1.0 / 0.4, out=tmp), casting="unsafe")
-            i1 += i2
-            i1 &= 1
-            code, c1 = B["code"], B["c1"]
-            np.copyto(code, i1, casting="unsafe")
-            np.multiply(np.less(hz, 0.08, out=b1).view(np.int8), np.int8(2), out=c1)
-            np.maximum(code, c1, out=code)
-            np.multiply(on_z.view(np.int8), np.int8(3), out=c1)
-            np.maximum(code, c1, out=code)
-            self._shade_lut.take(code, out=shade)
+            for rows in (slice(0, Wr.start), slice(Wr.stop, self.height)):
+                shade[rows] = 1.0  # floor and ceiling only
+            if wr.size:
+                # code per pixel: 0/1 panel off/on, 2 skirting board, 3 floor or ceiling; shade from a table
+                k = 1.0 / 0.6
+                j1, j2, tm, b = i1[Wr], i2[Wr], tmp[Wr], b1[Wr]
+                hz = np.add(np.multiply(t[Wr], dz2[Wr], out=B["hz"][Wr]), oz, out=B["hz"][Wr])
+                np.copyto(j1, np.multiply(hy[Wr], k, out=tm), casting="unsafe")  # along y on the x-walls
+                np.copyto(j2, np.multiply(hx[Wr], k, out=tm), casting="unsafe")  # along x on the y-walls
+                j1 -= j2
+                j1 *= on_x[Wr]
+                j1 += j2
+                np.copyto(j2, np.multiply(hz, 1.0 / 0.4, out=tm), casting="unsafe")
+                j1 += j2
+                j1 &= 1
+                code, c1 = B["code"][Wr], B["c1"][Wr]
+                np.copyto(code, j1, casting="unsafe")
+                np.multiply(np.less(hz, 0.08, out=b).view(np.int8), np.int8(2), out=c1)
+                np.maximum(code, c1, out=code)
+                np.multiply(on_z[Wr].view(np.int8), np.int8(3), out=c1)
+                np.maximum(code, c1, out=code)
+                cv2.LUT(code.view(np.uint8), self._shade_lut, dst=shade[Wr])
         else:
             shade.fill(1.0)
         return t, ids, shade
