@@ -241,7 +241,8 @@ class Renderer:
         if len(pal) > 256:  # more objects than a table holds: the general gather
             img = np.take(pal, ids, axis=0, out=B["img"])
             return cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
-        ids8 = np.copyto(B["ids8"], ids, casting="unsafe") or B["ids8"]
+        ids8 = B["ids8"]
+        np.copyto(ids8, ids, casting="unsafe")  # ids < 256 here
         lut = B["lut"]
         chans = (B["ch0"], B["ch1"], B["ch2"])
         for c, ch in enumerate(chans):

@@ -290,3 +290,15 @@ def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_a
     assert min(sizes["box"]) == W * H  # the reference really intersected everything everywhere
     assert np.array_equal(img, img2) and np.array_equal(depth, depth2) and truth == truth2
     assert truth.target("ball").pixels > 0
+
+
+@pytest.mark.parametrize("rows", [12, 256, 300])  # table lookups up to 256 palette rows, a gather beyond
+def test_compositing_is_palette_row_times_gain_exactly(rows):
+    rng = np.random.default_rng(rows)
+    palette = [tuple(float(v) for v in rng.uniform(0, 255, 3)) for _ in range(rows)]
+    ids = rng.integers(0, rows, (30, 40)).astype(np.int16)
+    gain = rng.uniform(0.2, 1.5, (30, 40)).astype(np.float32)
+    r = Renderer(_world(), 40, 30, HFOV)
+    got = r._composite(palette, ids, gain, r._buffers((30, 40)))
+    want = np.asarray(palette, np.float32)[ids] * gain[:, :, None]
+    assert got.dtype == np.float32 and np.array_equal(got, want)
