@@ -209,7 +209,8 @@ class Renderer:
         dx += np.float32(fwd[0])
         np.add((a * np.float32(right[1]))[None, :], (b * np.float32(down[1]))[:, None], out=dy)
         dy += np.float32(fwd[1])
-        dz = np.broadcast_to(b[:, None] * np.float32(down[2]) + np.float32(fwd[2]), dx.shape)
+        dz = B["dz"]  # one value per row, written out: the primitives' sub-boxes are then contiguous rows
+        dz[:] = b[:, None] * np.float32(down[2]) + np.float32(fwd[2])
         o = (cam.x, cam.y, cam.z)
 
         zbuf, ids, shade, palette = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
@@ -293,7 +294,8 @@ class Renderer:
         silhouette = int(np.count_nonzero(np.isfinite(t)))
         if hit.any():
             amb = self.world.spec.lighting.ambient
-            lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * _LIGHT[0] + ny * _LIGHT[1] + nz * _LIGHT[2]))
+            with np.errstate(invalid="ignore"):  # normals off the shape may be NaN; only hits are kept
+                lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * _LIGHT[0] + ny * _LIGHT[1] + nz * _LIGHT[2]))
             np.copyto(zbuf[sub], t, where=hit)  # in place, through the views
             np.copyto(ids[sub], np.int16(oid), where=hit)
             np.copyto(shade[sub], lam, where=hit, casting="same_kind")
@@ -309,7 +311,7 @@ class Renderer:
         """
         buf = self._work.get(shape)
         if buf is None:
-            f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "gain",
+            f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "dz", "gain",
                    "frame_shade")
             buf = {k: np.empty(shape, np.float32) for k in f32}
             buf.update({k: np.empty(shape, np.int16) for k in ("wall_x", "walls", "flat")})

@@ -38,34 +38,44 @@ def sphere(o, dx: Arr, dy: Arr, dz: Arr, c, r: float) -> Hit:
 
 
 def cylinder(o, dx: Arr, dy: Arr, dz: Arr, cx: float, cy: float, r: float, z0: float, z1: float) -> Hit:
-    """Upright closed cylinder: side wall between z0 and z1, plus flat caps."""
+    """Upright closed cylinder: side wall between z0 and z1, plus flat caps.
+
+    Normals are meaningful where `t` is finite (elsewhere they may be anything, NaN included): a
+    person's cylinders cover much of the frame up close, so the side and cap are computed once
+    each and nothing is masked that a hit does not need.
+    """
     ox, oy = o[0] - cx, o[1] - cy
     a = dx * dx + dy * dy
     b = ox * dx + oy * dy
     cc = ox * ox + oy * oy - r * r
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         disc = b * b - a * cc
         ok = (disc >= 0.0) & (a > 1e-12)
-        t_side = (-b - np.sqrt(np.where(ok, disc, 0.0))) / np.where(a > 1e-12, a, 1.0)
+        # where not ok the value is discarded below, so neither sqrt nor the division needs guarding
+        t_side = (-b - np.sqrt(disc)) / a
         z_side = o[2] + t_side * dz
         ok &= (t_side > _EPS) & (z_side >= z0) & (z_side <= z1)
-        t_side = np.where(ok, t_side, INF)
+        t_side[~ok] = INF
         # Caps: the one facing the ray origin.
         zc = z1 if o[2] > z1 else (z0 if o[2] < z0 else None)
         if zc is not None:
             t_cap = (zc - o[2]) / dz
             px, py = ox + t_cap * dx, oy + t_cap * dy
             cap_ok = (t_cap > _EPS) & (px * px + py * py <= r * r)
-            t_cap = np.where(cap_ok, t_cap, INF)
+            t_cap[~cap_ok] = INF
+            use_cap = t_cap < t_side
+            t = np.minimum(t_side, t_cap)
         else:
-            t_cap = np.full_like(t_side, INF)
-    use_cap = t_cap < t_side
-    t = np.minimum(t_side, t_cap)
-    tt = np.where(np.isfinite(t), t, 0.0)
-    inv_r = 1.0 / r
-    nx = np.where(use_cap, 0.0, (ox + tt * dx) * inv_r)
-    ny = np.where(use_cap, 0.0, (oy + tt * dy) * inv_r)
-    nz = np.where(use_cap, 1.0 if zc == z1 else -1.0, 0.0)
+            use_cap = None
+            t = t_side
+        inv_r = 1.0 / r
+        nx = (ox + t * dx) * inv_r
+        ny = (oy + t * dy) * inv_r
+    if use_cap is None:
+        return t, nx, ny, np.zeros_like(t)
+    nx[use_cap] = 0.0
+    ny[use_cap] = 0.0
+    nz = use_cap * np.float32(1.0 if zc == z1 else -1.0)
     return t, nx, ny, nz
 
 

@@ -302,3 +302,30 @@ def test_compositing_is_palette_row_times_gain_exactly(rows):
     got = r._composite(palette, ids, gain, r._buffers((30, 40)))
     want = np.asarray(palette, np.float32)[ids] * gain[:, :, None]
     assert got.dtype == np.float32 and np.array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(0.0, 2.0)),
+       st.floats(0.05, 1.0), st.floats(0.0, 0.8), st.floats(0.1, 1.5), st.integers(0, 2**32 - 1))
+def test_cylinder_hits_lie_on_its_surface_with_outward_unit_normals(origin, r, z0, height, seed):
+    """Where a ray hits (finite t), the point is on the side wall or a cap, the normal is that surface's
+    and faces the ray; the rays come from anywhere (inside, above, beside)."""
+    from fakes import shapes
+
+    z1 = z0 + height
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(-1, 1, (3, 16, 16)).astype(np.float32)
+    t, nx, ny, nz = shapes.cylinder(origin, *d, 0.0, 0.0, r, z0, z1)
+    hit = np.isfinite(t)
+    assume(hit.any())
+    p = [origin[k] + t[hit] * d[k][hit] for k in range(3)]
+    n = np.stack([np.broadcast_to(v, t.shape)[hit] for v in (nx, ny, nz)])
+    radial = np.hypot(p[0], p[1])
+    on_side = np.isclose(radial, r, atol=1e-3) & (p[2] >= z0 - 1e-3) & (p[2] <= z1 + 1e-3)
+    on_cap = (radial <= r + 1e-3) & (np.isclose(p[2], z0, atol=1e-3) | np.isclose(p[2], z1, atol=1e-3))
+    assert np.all(on_side | on_cap) and np.all(t[hit] > 0)
+    assert np.allclose(np.linalg.norm(n, axis=0), 1.0, atol=1e-3)
+    facing = n[0] * d[0][hit] + n[1] * d[1][hit] + n[2] * d[2][hit]
+    outside = (np.hypot(*origin[:2]) > r) | (origin[2] > z1) | (origin[2] < z0)
+    if outside:
+        assert np.all(facing <= 1e-6)  # seen from outside: the normal faces back along the ray
