@@ -255,3 +255,77 @@ def test_render_time_is_measured_and_reported(record_property):
     for k, ms in figures.items():
         record_property(f"render_ms_{k}", round(ms, 2))
         log.warning("render %s: %.2f ms/frame", k, ms)
+
+
+def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_appear(monkeypatch):
+    """A crate beside the robot straddles the camera plane: its bounding sphere could only say "the whole
+    image". The clipped hull bounds it to where it can show, and the picture is the one a whole-image
+    intersection of every object gives."""
+    data = {"robot": {"x": 2.0, "y": 3.0, "theta": 0.0}, "camera_noise": {"sigma": 0.0},
+            "obstacles": [{"shape": "box", "x": 2.3, "y": 2.5, "size": [1.4, 0.3], "height": 0.8},
+                          {"shape": "cylinder", "x": 2.4, "y": 3.6, "radius": 0.5, "height": 1.0}],
+            "occluders": [{"x": 3.5, "y": 3.2, "width": 1.2, "height": 1.0, "angle": 0.6}],
+            "targets": [_ball(3.2, 2.9)]}
+    import fakes.shapes as shapes
+
+    sizes: dict[str, list[int]] = {}
+    for kind in ("box", "cylinder", "panel", "sphere"):
+        inner = getattr(shapes, kind)
+
+        def spy(o, dx, *rest, _inner=inner, _kind=kind):
+            sizes.setdefault(_kind, []).append(dx.size)
+            return _inner(o, dx, *rest)
+
+        monkeypatch.setattr(shapes, kind, spy)
+    w = _world(**{k: v for k, v in data.items() if k not in ("robot", "targets", "camera_noise")},
+               robot=(2.0, 3.0, 0.0), targets=data["targets"], noise=0.0)
+    w.head.height = 0.4
+    img, depth, truth = Renderer(w, W, H, HFOV).render(0.0)
+    assert max(sizes["box"]) < W * H / 4 and max(sizes["cylinder"]) < W * H / 2  # not the whole frame
+    sizes.clear()
+    brute = Renderer(w, W, H, HFOV)
+    brute._hull_box = lambda *a: (0, 0, W, H)
+    brute._screen_box = lambda *a: (0, 0, W, H)
+    img2, depth2, truth2 = brute.render(0.0)
+    assert min(sizes["box"]) == W * H  # the reference really intersected everything everywhere
+    assert np.array_equal(img, img2) and np.array_equal(depth, depth2) and truth == truth2
+    assert truth.target("ball").pixels > 0
+
+
+@pytest.mark.parametrize("rows", [12, 256, 300])  # table lookups up to 256 palette rows, a gather beyond
+def test_compositing_is_palette_row_times_gain_exactly(rows):
+    rng = np.random.default_rng(rows)
+    palette = [tuple(float(v) for v in rng.uniform(0, 255, 3)) for _ in range(rows)]
+    ids = rng.integers(0, rows, (30, 40)).astype(np.int16)
+    gain = rng.uniform(0.2, 1.5, (30, 40)).astype(np.float32)
+    r = Renderer(_world(), 40, 30, HFOV)
+    got = r._composite(palette, ids, gain, r._buffers((30, 40)))
+    want = np.asarray(palette, np.float32)[ids] * gain[:, :, None]
+    assert got.dtype == np.float32 and np.array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(0.0, 2.0)),
+       st.floats(0.05, 1.0), st.floats(0.0, 0.8), st.floats(0.1, 1.5), st.integers(0, 2**32 - 1))
+def test_cylinder_hits_lie_on_its_surface_with_outward_unit_normals(origin, r, z0, height, seed):
+    """Where a ray hits (finite t), the point is on the side wall or a cap, the normal is that surface's
+    and faces the ray; the rays come from anywhere (inside, above, beside)."""
+    from fakes import shapes
+
+    z1 = z0 + height
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(-1, 1, (3, 16, 16)).astype(np.float32)
+    t, nx, ny, nz = shapes.cylinder(origin, *d, 0.0, 0.0, r, z0, z1)
+    hit = np.isfinite(t)
+    assume(hit.any())
+    p = [origin[k] + t[hit] * d[k][hit] for k in range(3)]
+    n = np.stack([np.broadcast_to(v, t.shape)[hit] for v in (nx, ny, nz)])
+    radial = np.hypot(p[0], p[1])
+    on_side = np.isclose(radial, r, atol=1e-3) & (p[2] >= z0 - 1e-3) & (p[2] <= z1 + 1e-3)
+    on_cap = (radial <= r + 1e-3) & (np.isclose(p[2], z0, atol=1e-3) | np.isclose(p[2], z1, atol=1e-3))
+    assert np.all(on_side | on_cap) and np.all(t[hit] > 0)
+    assert np.allclose(np.linalg.norm(n, axis=0), 1.0, atol=1e-3)
+    facing = n[0] * d[0][hit] + n[1] * d[1][hit] + n[2] * d[2][hit]
+    outside = (np.hypot(*origin[:2]) > r) | (origin[2] > z1) | (origin[2] < z0)
+    if outside:
+        assert np.all(facing <= 1e-6)  # seen from outside: the normal faces back along the ray

@@ -11,7 +11,8 @@ import pytest
 from drivers.clock import SimClock
 from drivers.errors import DeviceClosed, DeviceError
 from drivers.interfaces import Pollable
-from drivers.types import DriveLimits, PanTiltLimits
+from drivers.types import DriveLimits, PanTiltLimits, Pose2D
+from fakes.render import Renderer
 from fakes.sim_devices import SimBase, SimCamera, SimPanTilt, lockstep
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict
@@ -89,6 +90,35 @@ def test_sonar_cone_sees_an_obstacle_off_its_axis():
         SimBase(world, clock, LIMITS, ranges=[(0.0, 0.0, 0.0)])
 
 
+def test_base_snapshot_is_taken_when_read_and_equals_the_one_at_the_last_poll():
+    """The base is polled every physics step but read once a tick: its sonar cones are cast for the
+    reads, not the polls, and a read still reports the world as it was at the last poll."""
+    world, clock = _rig({"room": {"width": 8, "depth": 6}, "robot": {"x": 2.0, "y": 3.0}})
+    sonar = [(0.0, 0.2, 0.0, 9.0), (0.5, 0.18, 0.1, 5.0)]
+    with SimBase(world, clock, LIMITS, ranges=sonar) as base:
+        casts = []
+        inner = world.raycasts
+        world.raycasts = lambda *a: casts.append(1) or inner(*a)
+        base.drive(0.4, 0.3)
+        _steps(world, clock, 10, [base])
+        assert casts == []  # ten polls, nobody read them
+        first = base.state()
+        assert len(casts) == 1 and base.state() is first  # one batch of rays for all sensors, once
+        at_poll = (world.body.x, world.body.y, world.body.theta)
+        world.step(0.5)  # the world moves on without a poll: the read must not see it
+        st = base.state()
+        assert st.timestamp == pytest.approx(0.2) and st.extra["world_pose"] == Pose2D(*at_poll)
+        base.poll(clock.advance(0.0))
+        _steps(world, clock, 1, [base])
+        base.drive(0.0, 0.0)  # the poll's snapshot keeps the speed it was commanded at the poll
+        assert base.state().extra["world_pose"] != Pose2D(*at_poll) and world.body.cmd_v == 0.0
+        # the front sensor's reading is the nearest of its cone's rays, each as a single raycast gives it
+        b = world.body
+        sx, sy = b.x + math.cos(b.theta) * 0.2, b.y + math.sin(b.theta) * 0.2
+        rays = [world.raycast(sx, sy, b.theta + k * math.radians(30) / 8, 9.0) for k in range(-4, 5)]
+        assert base.state().ranges[0].distance == min(r for r in rays if r is not None)
+
+
 def test_cliff_sensors():
     world, clock = _rig({"robot": {"x": 2.0, "y": 3.0}, "cliffs": [{"x": 2.3, "y": 3.3, "size": [0.4, 0.4]}]})
     with SimBase(world, clock, LIMITS) as base:
@@ -151,6 +181,51 @@ def test_camera_captures_at_its_rate_with_truth_and_depth():
         assert f.image.shape == (120, 160, 3) and f.depth.shape == (120, 160)
         assert f.truth.timestamp == f.timestamp and f.truth.target("ball").visible_fraction == 1.0
         assert f.intrinsics == cam.intrinsics
+
+
+def test_camera_draws_only_the_frames_it_hands_out_and_each_equals_an_immediate_render():
+    """30 fps read at 10 Hz: every frame is captured (counted, stamped, its noise drawn) but only the
+    read ones are drawn, and each is bit for bit the frame a renderer drawing at capture makes."""
+    spec = load_world(DEFAULT_WORLD)
+    world, twin = World(spec), World(spec)
+    clock = SimClock()
+    eager = Renderer(twin, 80, 60, math.radians(60))
+    with SimCamera(world, clock, 80, 60, math.radians(60), fps=30, depth=True) as cam:
+        draws = []
+        inner = cam.renderer.draw
+        cam.renderer.draw = lambda scene: draws.append(scene.time) or inner(scene)
+        expected = {}
+        for i in range(60):  # 0.6 s at 100 Hz, the robot turning so the static layer is redrawn too
+            world.body.command(0.2, 0.8)
+            twin.body.command(0.2, 0.8)
+            now = lockstep(world, clock, 0.01, [cam])
+            twin.step(0.01)
+            if cam._captured is not None and cam._captured[0].time == now:  # captured in this step
+                expected[now] = eager.render(now)
+            if i % 10 == 9:
+                f = cam.latest()
+                img, depth, truth = expected[f.timestamp]
+                assert np.array_equal(f.image, img) and np.array_equal(f.depth, depth) and f.truth == truth
+        assert len(expected) == 18 and cam.latest().seq == 18  # every frame captured...
+        assert len(draws) == 6  # ...six drawn
+
+
+def test_camera_effects_run_on_the_composited_frame_of_each_drawn_frame_before_the_noise():
+    world = World(world_from_dict({"camera_noise": {"sigma": 0.0}}))
+    clock = SimClock()
+    plain = Renderer(World(world.spec), 40, 30, 1.0).render(0.0)[0]
+    seen = []
+
+    def dim(img, scene):
+        seen.append((img.dtype, img.shape, scene.time))
+        return img * np.float32(0.5)
+
+    with SimCamera(world, clock, 40, 30, 1.0, fps=10) as cam:
+        cam.renderer.effects.append(dim)
+        cam.poll(0.0)
+        f = cam.latest()
+        assert seen == [(np.float32, (30, 40, 3), 0.0)] and cam.latest() is f  # once per drawn frame
+        assert abs(f.image.astype(float) - plain.astype(float) / 2).max() <= 1.0
 
 
 def test_camera_freeze_and_error():
