@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import logging
 import time
-from typing import Any
+from typing import Any, Callable
 
 from drivers.clock import Clock
 from drivers.interfaces import Pollable
@@ -43,16 +43,20 @@ class WallClock:
 
     simulated = False
 
-    def __init__(self) -> None:
-        self._t0 = time.monotonic()
+    def __init__(self, monotonic: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        # Both injectable so the pacing logic can be tested against a scripted clock, not the machine's load.
+        self._monotonic = monotonic
+        self._sleep = sleep
+        self._t0 = monotonic()
 
     def now(self) -> float:
-        return time.monotonic() - self._t0
+        return self._monotonic() - self._t0
 
     def sleep_until(self, t: float) -> None:
         dt = t - self.now()
         if dt > 0:
-            time.sleep(dt)
+            self._sleep(dt)
 
 
 class SimRunner:

@@ -36,8 +36,28 @@ def test_lockstep_steps_exactly_one_step_of_simulated_time() -> None:
     assert world.dts == [0.01] * 10 and world.time == pytest.approx(clock.now())
 
 
+class _ScriptedWallTime:
+    """A monotonic clock whose sleeps take exactly as long as asked, plus a fixed scheduling lag.
+
+    The pacing logic is tested against it, so machine load cannot make the test fail.
+    """
+
+    def __init__(self, lag: float = 0.0005) -> None:
+        self.t = 100.0
+        self.lag = lag
+        self.sleeps: list[float] = []
+
+    def monotonic(self) -> float:
+        return self.t
+
+    def sleep(self, dt: float) -> None:
+        self.sleeps.append(dt)
+        self.t += dt + self.lag
+
+
 def test_real_time_steps_follow_the_wall_clock() -> None:
-    clock, world = WallClock(), RecordingWorld()
+    wall = _ScriptedWallTime()
+    clock, world = WallClock(wall.monotonic, wall.sleep), RecordingWorld()
     runner = SimRunner(clock, world, 0.01)
     assert runner.realtime and not clock.simulated
     runner.step()  # the first step brings the world level with the clock, which started before it
