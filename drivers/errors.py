@@ -45,6 +45,20 @@ class DeviceTimeout(DeviceError, TimeoutError):
     """A device did not answer (or stopped reporting) within its deadline."""
 
 
+class DeviceFailed(DeviceError):
+    """A device's runner (its I/O thread, its port or its session) failed; raised from the next call.
+
+    `device` names the device, `cause` is the original exception (also `__cause__`),
+    so a failure in a thread is never lost and never reported without its origin.
+    """
+
+    def __init__(self, device: str, cause: BaseException, where: str = "runner") -> None:
+        self.device = device
+        self.cause = cause
+        self.where = where
+        super().__init__(f"{device}: {where} failed: {type(cause).__name__}: {cause}")
+
+
 class DeviceClosed(DeviceError):
     """A device was used after `close()`."""
 

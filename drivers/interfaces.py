@@ -9,16 +9,31 @@ Two ways to run a device's I/O (docs/design.md, "Time and I/O"): on a robot
 each driver runs its own reader thread; in lockstep simulation the runner
 calls `poll(now)` once per simulated step and the driver drains its port
 without blocking. A driver that supports lockstep implements `Pollable`.
+
+`DriveBase.drive()` and `PanTilt.move_to()/move_rate()` are template methods
+(as python-can's `BusABC.recv()` wraps `_recv_internal()`): the base class
+does once what every driver must do (closed check, a failed runner re-raised,
+non-finite values turned into a stop, clipping to the limits) and then calls
+the driver's `_drive()` / `_move_to()` / `_move_rate()`, so no driver can
+forget a guard (a NaN once became full speed on a PWM base).
 """
 
 from __future__ import annotations
 
 import abc
+import logging
+import math
 from typing import Protocol, runtime_checkable
 
 from drivers import safety_net
 from drivers.errors import DeviceClosed
 from drivers.types import BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
+
+log = logging.getLogger(__name__)
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return min(max(float(x), lo), hi)
 
 
 @runtime_checkable
@@ -38,6 +53,7 @@ class Device(abc.ABC):
             self.name = name
         self._opened = False
         self._closed = False
+        self._nonfinite_logged = False
 
     def open(self) -> None:
         """Connect to the device. Idempotent."""
@@ -63,6 +79,20 @@ class Device(abc.ABC):
         if self._closed:
             raise DeviceClosed(f"{self.name}: used after close()")
 
+    def _check_failed(self) -> None:
+        """Re-raise a failure recorded by the device's runner or reader thread (default: nothing to check).
+
+        Drivers with a `drivers.runner.Runner` override this with `runner.check()`,
+        which raises `DeviceFailed` naming the device.
+        """
+
+    def _nonfinite(self, call: str, values: tuple[float | None, ...]) -> None:
+        """A NaN/inf command: stop instead, and say so once per device (a loop would repeat it every tick)."""
+        if not self._nonfinite_logged:
+            self._nonfinite_logged = True
+            log.warning("%s: %s%s is not finite; stopping instead (logged once)", self.name, call, values)
+        self.stop()
+
     def _open(self) -> None:  # pragma: no cover - trivial default
         pass
 
@@ -82,21 +112,37 @@ class DriveBase(Device):
 
     name = "base"
 
-    @abc.abstractmethod
     def drive(self, v: float, w: float) -> None:
         """Command forward speed `v` (m/s) and turn rate `w` (rad/s, CCW positive).
 
         Values beyond `limits` are clipped, not refused: a behaviour asking
-        too much still gets the closest safe motion.
+        too much still gets the closest safe motion. A NaN or infinite value
+        stops the base (logged once): nobody decided that motion.
         """
+        self._check_not_closed()
+        self._check_failed()
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self._nonfinite("drive", (v, w))
+            return
+        lim = self.limits
+        self._drive(_clip(v, -lim.max_v, lim.max_v), _clip(w, -lim.max_w, lim.max_w))
+
+    @abc.abstractmethod
+    def _drive(self, v: float, w: float) -> None:
+        """Send a command already checked finite and clipped to `limits`."""
 
     @abc.abstractmethod
     def stop(self) -> None:
         """Command zero velocity now. Must be safe to call at any time, even half-open."""
 
-    @abc.abstractmethod
     def state(self) -> BaseState:
-        """The newest state the device reported (never blocks)."""
+        """The newest state the device reported (never blocks); a failed runner is re-raised first."""
+        self._check_failed()
+        return self._state_now()
+
+    @abc.abstractmethod
+    def _state_now(self) -> BaseState:
+        """The driver's newest state, without the failure check `state()` makes."""
 
     @property
     @abc.abstractmethod
@@ -121,13 +167,46 @@ class PanTilt(Device):
 
     name = "pantilt"
 
-    @abc.abstractmethod
     def move_to(self, pan: float, tilt: float, speed: float | None = None) -> None:
-        """Absolute move; `speed` as a fraction 0..1 of the head's top speed (None: top speed)."""
+        """Absolute move; `speed` as a fraction 0..1 of the head's top speed (None: top speed).
+
+        Angles beyond `limits` are clipped; a non-finite value stops the head (logged once).
+        """
+        self._check_not_closed()
+        self._check_failed()
+        if not (math.isfinite(pan) and math.isfinite(tilt) and (speed is None or math.isfinite(speed))):
+            self._nonfinite("move_to", (pan, tilt, speed))
+            return
+        lim = self.limits
+        cp, ct = _clip(pan, lim.pan_min, lim.pan_max), _clip(tilt, lim.tilt_min, lim.tilt_max)
+        if (cp, ct) != (pan, tilt):
+            self._warn_clipped(pan, tilt)
+        self._move_to(cp, ct, None if speed is None else _clip(speed, 0.0, 1.0))
+
+    def _warn_clipped(self, pan: float, tilt: float) -> None:
+        """An absolute target outside the mechanical range is a config or geometry mistake worth a line."""
+        lim = self.limits
+        log.warning("%s: pan %.3f / tilt %.3f rad is outside the range (pan %.3f..%.3f, tilt %.3f..%.3f); clipped",
+                    self.name, pan, tilt, lim.pan_min, lim.pan_max, lim.tilt_min, lim.tilt_max)
+
+    def move_rate(self, pan_rate: float, tilt_rate: float) -> None:
+        """Drive at a rate until told otherwise (0, 0 stops); rates beyond `limits` are clipped."""
+        self._check_not_closed()
+        self._check_failed()
+        if not (math.isfinite(pan_rate) and math.isfinite(tilt_rate)):
+            self._nonfinite("move_rate", (pan_rate, tilt_rate))
+            return
+        lim = self.limits
+        self._move_rate(_clip(pan_rate, -lim.max_pan_rate, lim.max_pan_rate),
+                        _clip(tilt_rate, -lim.max_tilt_rate, lim.max_tilt_rate))
 
     @abc.abstractmethod
-    def move_rate(self, pan_rate: float, tilt_rate: float) -> None:
-        """Drive at a rate until told otherwise (0, 0 stops)."""
+    def _move_to(self, pan: float, tilt: float, speed: float | None) -> None:
+        """Absolute move already checked finite and clipped to `limits` (speed in 0..1 or None)."""
+
+    @abc.abstractmethod
+    def _move_rate(self, pan_rate: float, tilt_rate: float) -> None:
+        """Rate move already checked finite and clipped to `limits`."""
 
     @abc.abstractmethod
     def stop(self) -> None: ...

@@ -105,21 +105,15 @@ class SimBase(DriveBase):
         if ("base", "error") in self.world.active_faults(self.clock.now()):
             raise DeviceError(f"{self.name}: simulated base fault (world file `faults:`)")
 
-    def drive(self, v: float, w: float) -> None:
+    def _drive(self, v: float, w: float) -> None:
         self._check_usable()
-        try:
-            _finite("drive(v, w)", self.name, v, w)
-        except ValueError:
-            self.stop()
-            raise
-        lim = self._limits
-        self.world.body.command(max(-lim.max_v, min(lim.max_v, v)), max(-lim.max_w, min(lim.max_w, w)))
+        self.world.body.command(v, w)  # DriveBase.drive() checked and clipped them
         self._last_cmd = self.clock.now()
 
     def stop(self) -> None:
         self.world.body.command(0.0, 0.0)
 
-    def state(self) -> BaseState:
+    def _state_now(self) -> BaseState:
         self._check_usable()
         assert self._state is not None
         return self._state
@@ -271,20 +265,16 @@ class SimPanTilt(PanTilt):
         lim = self._limits
         return min(max(pan, lim.pan_min), lim.pan_max), min(max(tilt, lim.tilt_min), lim.tilt_max)
 
-    def move_to(self, pan: float, tilt: float, speed: float | None = None) -> None:
+    def _move_to(self, pan: float, tilt: float, speed: float | None) -> None:
         self._check_usable()
-        _finite("move_to(pan, tilt)", self.name, pan, tilt)
-        self._goal = self._clamp(pan, tilt)
-        self._speed = 1.0 if speed is None else min(max(float(speed), 0.0), 1.0)
+        self._goal = (pan, tilt)  # PanTilt.move_to() checked and clipped them
+        self._speed = 1.0 if speed is None else speed
         self._rate = (0.0, 0.0)
 
-    def move_rate(self, pan_rate: float, tilt_rate: float) -> None:
+    def _move_rate(self, pan_rate: float, tilt_rate: float) -> None:
         self._check_usable()
-        _finite("move_rate(pan_rate, tilt_rate)", self.name, pan_rate, tilt_rate)
-        lim = self._limits
         self._goal = None
-        self._rate = (min(max(pan_rate, -lim.max_pan_rate), lim.max_pan_rate),
-                      min(max(tilt_rate, -lim.max_tilt_rate), lim.max_tilt_rate))
+        self._rate = (pan_rate, tilt_rate)
 
     def stop(self) -> None:
         self._goal = None

@@ -355,12 +355,11 @@ class KobukiBase(DriveBase, Speaker):
             self._write(codec.encode_get_controller_gain())
 
     # ---- DriveBase -------------------------------------------------------------
-    def drive(self, v: float, w: float) -> None:
-        self._check_not_closed()
+    def _check_failed(self) -> None:
         self._raise_error()
-        cfg = self.config
-        v = max(-cfg.max_speed, min(cfg.max_speed, float(v))) if math.isfinite(v) else 0.0
-        w = max(-cfg.max_turn_rate, min(cfg.max_turn_rate, float(w))) if math.isfinite(w) else 0.0
+
+    def _drive(self, v: float, w: float) -> None:
+        cfg = self.config  # DriveBase.drive() checked closed, the reader, finiteness and the limits
         outer = abs(v) + abs(w) * models.WHEEL_BASE / 2.0
         if outer > cfg.max_speed:  # keep the arc, slow down so no wheel exceeds the limit
             v, w = v * cfg.max_speed / outer, w * cfg.max_speed / outer
@@ -385,7 +384,7 @@ class KobukiBase(DriveBase, Speaker):
         except PortError as exc:
             self._fail(exc)
 
-    def state(self) -> BaseState:
+    def _state_now(self) -> BaseState:
         self._raise_error()
         return self._state
 

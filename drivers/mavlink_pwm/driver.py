@@ -176,14 +176,13 @@ class MavlinkPwmBase(DriveBase):
             self._link = None
 
     # ---- DriveBase -----------------------------------------------------------
-    def drive(self, v: float, w: float) -> None:
-        self._check_not_closed()
+    def _check_failed(self) -> None:
         self._raise_error()
+
+    def _drive(self, v: float, w: float) -> None:
+        # DriveBase.drive() checked closed, the link, finiteness (NaN used to become full speed) and the limits
         if not self._opened:
             raise DeviceError(f"{self.name}: drive() before open()")
-        cfg = self.config
-        v = max(-cfg.max_v, min(cfg.max_v, float(v)))
-        w = max(-cfg.max_w, min(cfg.max_w, float(w)))
         with self._lock:
             if self._lost:
                 if not self._lost_drive_logged:
@@ -206,7 +205,7 @@ class MavlinkPwmBase(DriveBase):
                 except PortError as exc:
                     self._error = exc
 
-    def state(self) -> BaseState:
+    def _state_now(self) -> BaseState:
         self._raise_error()
         with self._lock:
             return self._tel.snapshot(self.clock.now(), self._extra())

@@ -117,18 +117,15 @@ class P2OS(DriveBase, Speaker):
     def lost(self) -> bool:
         return self._lost
 
-    def state(self) -> BaseState:
+    def _check_failed(self) -> None:
         self._raise_if_failed()
+
+    def _state_now(self) -> BaseState:
         return self._state
 
-    def drive(self, v: float, w: float) -> None:
-        self._check_not_closed()
+    def _drive(self, v: float, w: float) -> None:
         if not self._opened:
             raise DeviceError(f"{self.name}: drive() before open()")
-        self._raise_if_failed()
-        lim = self._limits
-        v = max(-lim.max_v, min(lim.max_v, float(v))) if math.isfinite(v) else 0.0
-        w = max(-lim.max_w, min(lim.max_w, float(w))) if math.isfinite(w) else 0.0
         if self._lost:
             return  # reconnecting (maybe mid-handshake in the reader thread): do not wait for the lock
         with self._lock:

@@ -321,7 +321,16 @@ class ViscaPanTilt(PanTilt):
         return (speed_byte(m.pan_speeds_deg, f * m.pan_speeds_deg[-1]),
                 speed_byte(m.tilt_speeds_deg, f * m.tilt_speeds_deg[-1]))
 
-    def move_to(self, pan: float, tilt: float, speed: float | None = None) -> None:
+    def _check_failed(self) -> None:
+        self._check()
+
+    def _warn_clipped(self, pan: float, tilt: float) -> None:
+        lim = self.limits
+        log.warning("%s: pan %.3f / tilt %.3f rad is outside the %s range (pan %.3f..%.3f, tilt %.3f..%.3f); "
+                    "clipped", self.name, pan, tilt, self.model.name, lim.pan_min, lim.pan_max, lim.tilt_min,
+                    lim.tilt_max)
+
+    def _move_to(self, pan: float, tilt: float, speed: float | None) -> None:
         """Absolute move (rad); `speed` a fraction 0..1 of the top speed. Completion frees the socket."""
         pu, tu = self._clamp(pan, tilt)
         vv, ww = self._speeds(speed)
@@ -342,7 +351,7 @@ class ViscaPanTilt(PanTilt):
         self._send("RelativePosition", codec.relative_position(
             self._session.address, vv, ww, pu - self._units[0], tu - self._units[1]), "pt")
 
-    def move_rate(self, pan_rate: float, tilt_rate: float) -> None:
+    def _move_rate(self, pan_rate: float, tilt_rate: float) -> None:
         """Drive at rad/s (REP-103 signs) until told otherwise; the nearest speed step of the model is used."""
         m = self.model
         cap_p, cap_t = m.pan_speeds_deg[-1] * self.config.max_speed, m.tilt_speeds_deg[-1] * self.config.max_speed

@@ -52,13 +52,15 @@ def test_base_drives_the_body_within_limits_and_reports_odometry():
         base.drive(0.1, 0.0)
 
 
-def test_bad_command_stops_and_is_refused():
+def test_non_finite_command_stops_and_is_logged_once(caplog):
     world, clock = _rig()
     with SimBase(world, clock, LIMITS) as base:
-        base.drive(0.3, 0.0)
-        with pytest.raises(ValueError, match="sim-base"):
-            base.drive(float("nan"), 0.0)
-        assert world.body.cmd_v == 0.0
+        for bad in ((float("nan"), 0.0), (0.0, float("inf")), (float("-inf"), float("nan"))):
+            base.drive(0.3, 0.0)
+            assert world.body.cmd_v == 0.3
+            base.drive(*bad)
+            assert world.body.cmd_v == 0.0 and world.body.cmd_w == 0.0
+    assert caplog.text.count("sim-base: drive(") == 1 and "not finite" in caplog.text
 
 
 def test_bumpers_and_sonar_see_the_wall():
