@@ -22,6 +22,7 @@ log = logging.getLogger(__name__)
 WIRE = 5  # below DEBUG: byte traces
 
 DEFAULT_TIMEOUT = 0.1  # s, every read returns by then so nothing hangs
+DEFAULT_WRITE_TIMEOUT = 1.0  # s, no write waits longer for a device that stopped taking bytes
 _DRAIN_CHUNK = 65536  # bytes: the most read_available hands over per call
 
 
@@ -32,6 +33,14 @@ class Port:
     on one end of a pseudo-terminal have reached the other end (see
     `drivers.pty_pair.PtyPair.settle`), which keeps hardware-in-the-loop
     scenarios deterministic.
+
+    Writes hand the bytes to the OS and return: no `flush()` (which is
+    `tcdrain`, about 1 ms per byte at 9600 baud, and not bounded by the
+    write timeout), so a stop is never stuck behind a draining command.
+    Every write is bounded by `write_timeout` (a port opened without one
+    gets DEFAULT_WRITE_TIMEOUT). Reads never change the port's timeout:
+    `read()` blocks at most the timeout the port was opened with,
+    `read_available()` asks only for what is already buffered.
     """
 
     def __init__(self, raw: serial.SerialBase, url: str) -> None:
@@ -40,6 +49,8 @@ class Port:
         self.bytes_read = 0
         self.bytes_written = 0
         self._closed = False
+        if getattr(raw, "write_timeout", 0) is None:  # an unbounded write could hold a stop back for ever
+            raw.write_timeout = DEFAULT_WRITE_TIMEOUT
 
     def read(self, n: int = 4096) -> bytes:
         """Up to `n` bytes, waiting at most the port's timeout for the first."""
@@ -47,10 +58,31 @@ class Port:
             data = self.raw.read(n)
         except (serial.SerialException, OSError) as exc:
             raise PortError(f"{self.url}: read failed ({exc}); was the cable pulled or the device reset?") from exc
+        return self._got(data)
+
+    def _got(self, data: bytes) -> bytes:
         self.bytes_read += len(data)
         if data and log.isEnabledFor(WIRE):
             log.log(WIRE, "%s < %s", self.url, data.hex(" "))
         return data
+
+    def _read_buffered(self, n: int, waiting: int) -> bytes:
+        """Up to `n` bytes that are already buffered, without waiting and without touching the timeout."""
+        sock = getattr(self.raw, "_socket", None)
+        try:
+            if sock is not None:
+                # socket:// reports in_waiting as 0 or 1 ("readable"): ask the socket itself, non-blocking
+                try:
+                    data = sock.recv(n, socket.MSG_DONTWAIT)
+                except (BlockingIOError, InterruptedError):
+                    return b""
+                if not data:
+                    raise serial.SerialException("socket disconnected")
+                return self._got(data)
+            # asking for no more than in_waiting reports, a read returns at once (serial, pty, loop://, rfc2217://)
+            return self.read(min(n, waiting))
+        except (serial.SerialException, OSError) as exc:
+            raise PortError(f"{self.url}: read failed ({exc}); was the cable pulled or the device reset?") from exc
 
     def read_available(self) -> bytes:
         """Whatever is already buffered, without waiting (lockstep runners use this)."""
@@ -60,37 +92,34 @@ class Port:
             raise PortError(f"{self.url}: port went away ({exc}); was the cable pulled?") from exc
         if n <= 0:
             return b""
-        old = self.raw.timeout
-        self.raw.timeout = 0
         chunks: list[bytes] = []
         total = 0
         try:
-            # Loop, and ask for more than `n`: pyserial's socket:// handler reports in_waiting as 0 or 1
-            # (readable or not) and its rfc2217:// read hands over one byte per call at timeout 0.
+            # Loop: rfc2217:// and socket:// hand over less than is buffered per call.
             while n > 0 and total < _DRAIN_CHUNK:
-                data = self.read(_DRAIN_CHUNK - total)
+                data = self._read_buffered(_DRAIN_CHUNK - total, n)
                 if not data:
                     break
                 chunks.append(data)
                 total += len(data)
                 n = self.raw.in_waiting
-        except PortError:
+        except (PortError, serial.SerialException, OSError) as exc:
             if not chunks:
-                raise
+                if isinstance(exc, PortError):
+                    raise
+                raise PortError(f"{self.url}: port went away ({exc}); was the cable pulled?") from exc
             # Hand over what arrived before the port died; the next call reports the failure.
-        finally:
-            try:
-                self.raw.timeout = old
-            except (serial.SerialException, OSError, ValueError):  # a dead port cannot be reconfigured
-                pass
         return b"".join(chunks)
 
     def write(self, data: bytes) -> int:
+        """Hand `data` to the OS; returns once it is queued there (never drains), or raises by write_timeout."""
         if log.isEnabledFor(WIRE):
             log.log(WIRE, "%s > %s", self.url, bytes(data).hex(" "))
         try:
             n = self.raw.write(data)
-            self.raw.flush() if hasattr(self.raw, "flush") and self.raw.is_open else None
+        except serial.SerialTimeoutException as exc:
+            raise PortError(f"{self.url}: write timed out after {self.raw.write_timeout} s ({exc}); the device is not "
+                            "taking bytes (hung, wrong baud or flow control?)") from exc
         except (serial.SerialException, OSError) as exc:
             raise PortError(f"{self.url}: write failed ({exc}); was the cable pulled or the device reset?") from exc
         n = len(data) if n is None else n
@@ -179,13 +208,14 @@ def _hint(url: str, exc: BaseException) -> str:
 
 
 def open_port(url: str, baudrate: int = 9600, timeout: float | None = DEFAULT_TIMEOUT,
-              write_timeout: float | None = 1.0, exclusive: bool = True, **kwargs: Any) -> Port:
+              write_timeout: float | None = DEFAULT_WRITE_TIMEOUT, exclusive: bool = True, **kwargs: Any) -> Port:
     """Open a byte stream from a port string.
 
     `url` is a device path (`/dev/ttyUSB0`) or any pyserial URL
     (`socket://127.0.0.1:8101`, `rfc2217://host:port`, `loop://`). Reads
     return after `timeout` seconds at most, so no caller can hang on a dead
-    device. Local serial devices are locked exclusively so two programs
+    device, and writes give up after `write_timeout` (None means the default,
+    never unbounded). Local serial devices are locked exclusively so two programs
     cannot fight over one robot.
     """
     if not url or not isinstance(url, str):

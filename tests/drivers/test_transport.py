@@ -226,3 +226,64 @@ def test_write_and_read_after_close_raise_port_errors():
         p.write(b"x")
     with pytest.raises(PortError, match="loop://"):
         p.read(1)
+
+
+# ---- writes that do not drain, reads that do not reconfigure (issue 9 part 4) ---------------------------
+
+
+def test_writes_hand_bytes_to_the_os_and_never_drain(tmp_path):
+    # pyserial's spy:// logs every call on the real port; flush() is tcdrain: ~1 ms per byte at 9600 baud
+    log_file = tmp_path / "spy.txt"
+    with PtyPair() as pair:
+        with open_port(f"spy://{pair.slave_path}?file={log_file}", timeout=0.05) as p:
+            for i in range(20):
+                p.write(bytes([0xFA, 0xFB, 3, i, 0, i]))
+            pair.settle()
+            got = b""
+            for _ in range(100):
+                got += pair.read()
+                if len(got) >= 120:
+                    break
+                time.sleep(0.001)
+            assert len(got) == 120 and p.bytes_written == 120
+    text = log_file.read_text()
+    assert text.count(" TX ") == 20 and "flush" not in text
+
+
+def test_reads_never_reconfigure_the_port(monkeypatch):
+    with PtyPair() as pair:
+        p = pair.open_driver_port(timeout=0.05)
+        calls = []
+        real = p.raw._reconfigure_port
+        monkeypatch.setattr(p.raw, "_reconfigure_port", lambda *a, **k: (calls.append(a), real(*a, **k)))
+        for i in range(50):
+            pair.write(bytes([i]) * 7)
+            pair.settle()
+            assert p.read_available() == bytes([i]) * 7
+        pair.write(b"xyz")
+        assert _read_exactly(p, 3) == b"xyz"
+        assert calls == [] and p.timeout == 0.05  # tcgetattr/tcsetattr never ran for a read
+        p.close()
+
+
+def test_every_write_is_bounded_even_when_opened_without_a_write_timeout():
+    from drivers.transport import DEFAULT_WRITE_TIMEOUT
+
+    with PtyPair() as pair:  # nobody reads the device end: the pty fills up and the write cannot finish
+        p = open_port(pair.slave_path, timeout=0.05, write_timeout=None, exclusive=False)
+        assert p.raw.write_timeout == DEFAULT_WRITE_TIMEOUT
+        outcome: list[BaseException] = []
+
+        def write_a_lot() -> None:
+            try:
+                p.write(b"\x00" * (4 << 20))
+            except BaseException as exc:  # noqa: BLE001 - handed to the test thread
+                outcome.append(exc)
+
+        t = threading.Thread(target=write_a_lot, daemon=True)
+        t.start()
+        t.join(DEFAULT_WRITE_TIMEOUT + 5.0)
+        assert not t.is_alive(), "an unbounded write hung"
+        assert len(outcome) == 1 and isinstance(outcome[0], PortError)
+        assert f"{pair.slave_path}: write timed out after {DEFAULT_WRITE_TIMEOUT} s" in str(outcome[0])
+        p.close()
