@@ -50,13 +50,25 @@ class DeviceFailed(DeviceError):
 
     `device` names the device, `cause` is the original exception (also `__cause__`),
     so a failure in a thread is never lost and never reported without its origin.
+    Build one with `DeviceFailed.of()`: a dead port gives a `PortFailed`, which is
+    also a `PortError`, so code that handles a pulled cable keeps working.
     """
 
-    def __init__(self, device: str, cause: BaseException, where: str = "runner") -> None:
-        self.device = device
-        self.cause = cause
-        self.where = where
-        super().__init__(f"{device}: {where} failed: {type(cause).__name__}: {cause}")
+    device: str = ""
+    cause: BaseException | None = None
+    where: str = ""
+
+    @classmethod
+    def of(cls, device: str, cause: BaseException, where: str = "runner") -> "DeviceFailed":
+        kind = PortFailed if isinstance(cause, PortError) else DeviceFailed
+        err = kind(f"{device}: {where} failed: {type(cause).__name__}: {cause}")
+        err.device, err.cause, err.where = device, cause, where
+        err.__cause__ = cause
+        return err
+
+
+class PortFailed(DeviceFailed, PortError):
+    """A runner's port died (cable pulled, device reset, write timed out)."""
 
 
 class DeviceClosed(DeviceError):

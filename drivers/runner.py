@@ -42,6 +42,7 @@ from drivers.transport import Port
 log = logging.getLogger(__name__)
 
 EventHandler = Callable[[list, float], None]
+SESSION = object()  # queue key of what the session's poll() produced: kept in order, dropped by a superseding stop
 WAIT_SLICE = 0.05  # s: longest a threaded wait sleeps before re-checking for a failure or a close
 JOIN_TIMEOUT = 2.0  # s: longest close() waits for a thread (a write is bounded by the port's write_timeout)
 
@@ -84,16 +85,20 @@ class Runner(abc.ABC):
         self._where = ""
         self._started = False
         self._closed = False
+        self._writing = False  # a write is in the port's hands right now (guarded by _qlock)
         self.writes = 0  # port writes made, for tests and benches
         self.urgent_writes = 0
 
     # ---- writes --------------------------------------------------------------
     def send(self, data: bytes, key: Hashable | None = None) -> None:
         """Queue a normal write; a still-queued write with the same `key` is replaced (never waits)."""
+        self._queue_write(data, key)
+
+    def _queue_write(self, data: bytes, key: Hashable | None) -> None:
         if not data:
             return
         with self._qlock:
-            if key is not None:
+            if key is not None and key is not SESSION:
                 for i, (k, _) in enumerate(self._queue):
                     if k == key:
                         del self._queue[i]
@@ -103,10 +108,16 @@ class Runner(abc.ABC):
         self._kick()
 
     def send_urgent(self, data: bytes, supersedes: Hashable | None = None) -> None:
-        """Write `data` before anything queued, dropping queued writes keyed `supersedes` (never waits)."""
+        """Write `data` before anything queued (never waits).
+
+        With `supersedes`, queued writes with that key are dropped, and so is what
+        the session queued (keep-alives re-sending the motion the stop cancels):
+        nothing older than the stop may follow it onto the wire.
+        """
         with self._qlock:
             if supersedes is not None:
-                self._queue = collections.deque(item for item in self._queue if item[0] != supersedes)
+                self._queue = collections.deque(item for item in self._queue
+                                                if item[0] != supersedes and item[0] is not SESSION)
             self._urgent.append(bytes(data))
             self._qlock.notify_all()
         self._kick()
@@ -120,13 +131,20 @@ class Runner(abc.ABC):
     def _take(self) -> tuple[bool, bytes] | None:
         """The next write (urgent first); call with `_qlock` held."""
         if self._urgent:
+            self._writing = True
             return True, self._urgent.popleft()
         if self._queue:
+            self._writing = True
             return False, self._queue.popleft()[1]
         return None
 
     def _write_one(self, urgent: bool, data: bytes) -> None:
-        self.port.write(data)
+        try:
+            self.port.write(data)
+        finally:
+            with self._qlock:
+                self._writing = False
+                self._qlock.notify_all()
         self.writes += 1
         self.urgent_writes += urgent
 
@@ -138,6 +156,33 @@ class Runner(abc.ABC):
             if item is None:
                 return
             self._write_one(*item)
+
+    def wait_written(self, timeout: float = JOIN_TIMEOUT) -> bool:
+        """Until every queued write is in the port's hands (real seconds, bounded); False if it timed out."""
+        self._kick()
+        with self._qlock:
+            return self._qlock.wait_for(lambda: not (self._urgent or self._queue or self._writing)
+                                        or self._failure is not None or self._closed, timeout)
+
+    def discard_input(self) -> int:
+        """Read and drop what is buffered (bytes sent at a wrong baud rate); returns how many.
+
+        Reads rather than resetting the buffer: a pty pair counts bytes read to know the line is settled.
+        """
+        n = 0
+        while data := self.port.read_available():
+            n += len(data)
+        return n
+
+    def set_baudrate(self, baud: int) -> None:
+        """Change the line rate between handshake attempts: what was queued goes out at the old rate first.
+
+        The only place that drains (tcdrain): a rate change would garble bytes still in the UART.
+        """
+        self.wait_written()
+        self.port.drain()
+        self.port.baudrate = baud
+        self.discard_input()
 
     @abc.abstractmethod
     def _kick(self) -> None:
@@ -153,7 +198,7 @@ class Runner(abc.ABC):
             out = self.session.poll(now)
             self._changed.notify_all()
         if out:
-            self.send(out)
+            self._queue_write(out, SESSION)
 
     # ---- failure -------------------------------------------------------------
     def _record(self, exc: BaseException, where: str) -> None:
@@ -173,7 +218,7 @@ class Runner(abc.ABC):
         """Raise `DeviceFailed` (naming the device, caused by the original exception) if anything failed."""
         exc = self._failure
         if exc is not None:
-            raise DeviceFailed(self.name, exc, f"{self._where} on {self.port.url}") from exc
+            raise DeviceFailed.of(self.name, exc, f"{self._where} on {self.port.url}")
 
     # ---- lifecycle -----------------------------------------------------------
     @abc.abstractmethod
@@ -220,6 +265,10 @@ class ThreadedRunner(Runner):
         if self._started:
             return
         self._started = True
+        try:
+            self._service(b"", self.clock.now())  # the session's first bytes (a handshake step) go out at once
+        except Exception as exc:  # noqa: BLE001 - recorded; check() re-raises it
+            self._record(exc, "start")
         self._reader = threading.Thread(target=self._guard, args=(self._read_loop, "reader thread"),
                                         name=f"{self.name}-reader", daemon=True)
         self._writer = threading.Thread(target=self._guard, args=(self._write_loop, "writer thread"),
@@ -314,7 +363,10 @@ class LockstepRunner(Runner):
         self.pump = pump
 
     def start(self) -> None:
+        if self._started:
+            return
         self._started = True
+        self.poll(self.clock.now())  # the session's first bytes (a handshake step) go out at once
 
     def _kick(self) -> None:
         if self._failure is not None or self._closed:

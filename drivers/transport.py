@@ -126,6 +126,13 @@ class Port:
         self.bytes_written += n
         return n
 
+    def drain(self) -> None:
+        """Wait until written bytes are on the wire (tcdrain). Only before a baud change, never per write."""
+        try:
+            self.raw.flush()
+        except (serial.SerialException, OSError) as exc:
+            raise PortError(f"{self.url}: drain failed ({exc}); was the cable pulled?") from exc
+
     @property
     def in_waiting(self) -> int:
         try:

@@ -10,6 +10,7 @@ pseudo-terminal in the simulated world.
 from __future__ import annotations
 
 import importlib
+import inspect
 import logging
 import math
 from dataclasses import dataclass, field
@@ -205,6 +206,7 @@ def build_behaviour(cfg: RobotConfig, head_limits: PanTiltLimits | None = None) 
 def _byte_fake(kind: str, dev_cfg: Any, clock: Clock, world: Any, runner: SimRunner, table: dict[str, str],
                baud: int | None = None) -> Any:
     """The real driver, talking over a pseudo-terminal to its fake firmware in the world."""
+    from drivers.runner import lockstep
     from fakes.runner import LockstepLink
 
     make_fake = import_object(FAKE_FIRMWARE[dev_cfg.type])
@@ -213,7 +215,11 @@ def _byte_fake(kind: str, dev_cfg: Any, clock: Clock, world: Any, runner: SimRun
     link = LockstepLink(make_fake(world, dev_cfg), pair)
     runner.add_link(link, pair, device=kind)
     port = pair.open_driver_port(baudrate=baud or getattr(dev_cfg, "baud", 9600))
-    drv = driver_cls(dev_cfg, clock, port=port, pump=runner.pump, name=f"{kind} ({dev_cfg.type}, fake)")
+    name = f"{kind} ({dev_cfg.type}, fake)"
+    if "runner" in inspect.signature(driver_cls).parameters:  # drivers built on drivers.runner get a factory
+        drv = driver_cls(dev_cfg, clock, port=port, runner=lockstep(runner.pump), name=name)
+    else:  # the ones not moved to a session yet still wait through pump()
+        drv = driver_cls(dev_cfg, clock, port=port, pump=runner.pump, name=name)
     runner.add_device(drv)
     return drv
 

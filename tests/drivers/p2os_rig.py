@@ -9,6 +9,7 @@ from drivers.clock import SimClock
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.p2os.firmware import FakeP2OSConfig, make_fake
 from fakes.runner import LockstepLink
@@ -34,7 +35,7 @@ class Rig:
         self.link = LockstepLink(self.core, self.pair)
         self.port = self.pair.open_driver_port(baudrate=self.config.baud, timeout=0.05)
         self.uart = uart  # emulate a UART: bytes at the wrong baud are garbage
-        self.driver = P2OS(self.config, self.clock, port=self.port, pump=self.pump)
+        self.driver = P2OS(self.config, self.clock, port=self.port, runner=lockstep(self.pump))
         self.steps = 0
 
     def pump(self) -> None:

@@ -9,6 +9,7 @@ import pytest
 
 from drivers.errors import DeviceTimeout, PortError
 from drivers.p2os.codec import Cmd, encode
+from drivers.runner import lockstep
 from fakes.p2os.firmware import FakeP2OSConfig
 from p2os_rig import Rig
 
@@ -39,7 +40,10 @@ def test_device_that_never_answers_times_out_after_every_baud() -> None:
         tries = rig.config.sync_tries
         syncs = [r for r in rig.core.received if r.number == 0]
         assert len(syncs) == tries  # heard at the fake's own rate (9600) ...
-        assert rig.core.deframer.noise == 4 * (tries * 6 + 6)  # ... and as line noise (SYNC0s + CLOSE) at 4 others
+        # each rate's CLOSE goes out at that rate, before the line changes: the fake hears the 9600 one as a
+        # command, the others as line noise (the last one is sent as the driver gives up, nobody reads it)
+        assert [r.number for r in rig.core.received] == [0] * tries + [int(Cmd.CLOSE)]  # CLOSE is command 2
+        assert rig.core.deframer.noise == 3 * (tries * 6 + 6) + tries * 6
         assert 7.5 <= rig.clock.now() <= 7.5 + 0.2  # 5 rates x 3 tries x 0.5 s, on the injected clock
         assert time.monotonic() - wall < 10.0
 
@@ -73,7 +77,7 @@ def test_random_bytes_between_packets_are_skipped() -> None:
         rig.run(3.0, each=lambda: (noise(), rig.driver.drive(0.2, 0.0)))
         st = rig.driver.state()
         assert st.timestamp > t0 + 2.5  # SIPs kept coming through the noise
-        assert rig.driver._link.parser.skipped > 0
+        assert rig.driver._session.parser.skipped > 0
         assert st.pose.x > 0.2 and not rig.driver.lost
 
 
@@ -87,7 +91,7 @@ def test_truncated_packets_then_resync() -> None:
         t = rig.driver.state().timestamp
         rig.run(0.5)
         assert rig.driver.state().timestamp > t
-        assert rig.driver._link.parser.bad_checksums + rig.driver._link.parser.skipped > 0
+        assert rig.driver._session.parser.bad_checksums + rig.driver._session.parser.skipped > 0
 
 
 def test_frozen_stream_stops_motors_then_raises() -> None:
@@ -126,7 +130,7 @@ def test_robot_left_open_by_a_crashed_client() -> None:
         rig.run(0.5)
         # a new driver on the same line: the robot is still open and streaming SIPs
         from drivers.p2os.driver import P2OS
-        again = P2OS(rig.config, rig.clock, port=rig.port, pump=rig.pump, name="again")
+        again = P2OS(rig.config, rig.clock, port=rig.port, runner=lockstep(rig.pump), name="again")
         again.open()
         assert again.identity()["subclass"] == "p3dx-sh"
         assert again.state().motors_enabled
@@ -206,10 +210,10 @@ def test_failed_open_releases_the_port_it_opened(tmp_path) -> None:
     with PtyPair() as pair:  # nobody on the device end: the handshake times out
         clock = SimClock()
         drv = P2OS(P2OSConfig(port=pair.slave_path, sync_tries=1, sync_timeout=0.05, baud_fallback=False), clock,
-                   pump=lambda: clock.advance(0.01))
+                   runner=lockstep(lambda: clock.advance(0.01)))
         with pytest.raises(DeviceTimeout):
             drv.open()
         from drivers.transport import open_port
         open_port(pair.slave_path, exclusive=True).close()  # would fail if the driver still held its lock
         with pytest.raises(PortError):
-            P2OS(P2OSConfig(port=str(tmp_path / "ttyNOPE")), clock, pump=lambda: clock.advance(0.01)).open()
+            P2OS(P2OSConfig(port=str(tmp_path / "ttyNOPE")), clock, runner=lockstep(lambda: clock.advance(0.01))).open()

@@ -15,6 +15,7 @@ from drivers.p2os.driver import P2OS
 from drivers.p2os.models import model_for
 from drivers.p2os.state import StateTracker
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 from fakes.runner import LockstepLink
 
 TRACES = Path(__file__).resolve().parents[1] / "data" / "traces" / "p2os"  # copies of ../shared/data/traces
@@ -119,7 +120,7 @@ def test_driver_connects_to_recorded_amrisim_session() -> None:
         link.poll(clock.now())
         pair.settle()
 
-    drv = P2OS(P2OSConfig(port="unused"), clock, port=port, pump=pump)
+    drv = P2OS(P2OSConfig(port="unused"), clock, port=port, runner=lockstep(pump))
     try:
         drv.open()
         ident = drv.identity()

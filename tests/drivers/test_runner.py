@@ -10,7 +10,7 @@ import pytest
 from drivers.clock import RealClock, SimClock
 from drivers.errors import DeviceFailed, PortError
 from drivers.pty_pair import PtyPair
-from drivers.runner import LockstepRunner, ThreadedRunner, lockstep
+from drivers.runner import SESSION, LockstepRunner, ThreadedRunner, lockstep
 
 WAIT = 5.0  # s, generous real-time bound for thread hand-offs (never a timing assertion)
 
@@ -226,3 +226,26 @@ def test_close_sends_what_is_queued_and_stops_the_threads(trig):
     got = _read_until(trig.pair, len(b"HELLO\n") + len(b"last\n"))
     assert b"last\n" in got
     assert not [t for t in threading.enumerate() if t.name.startswith("toy-")]
+
+
+def test_urgent_write_jumps_a_blocked_write_and_drops_what_it_supersedes():
+    r = ThreadRig(write_timeout=10.0, interval=1000.0)
+    try:
+        r.runner.start()
+        assert _read_until(r.pair, 6) == b"HELLO\n"
+        big = b"B" * (1 << 20)  # far more than a pty holds: the writer sticks inside this write
+        r.runner.send(big)
+        deadline = time.monotonic() + WAIT
+        while r.runner.pending and time.monotonic() < deadline:
+            time.sleep(0.001)
+        writes = r.runner.writes
+        r.runner.send(b"drive 1\n", key="motion")
+        r.runner.send(b"drive 2\n", key="motion")  # replaces drive 1 while both wait
+        r.runner.send(b"tune\n")
+        r.runner._queue_write(b"keepalive drive 2\n", SESSION)  # as the session queues a keep-alive
+        r.runner.send_urgent(b"STOP\n", supersedes="motion")
+        assert r.runner.writes == writes and r.runner.pending == 2  # returned at once; the big write still pends
+        got = _read_until(r.pair, len(big) + len(b"STOP\ntune\n"))
+        assert got == big + b"STOP\ntune\n"  # first after the write in progress; the drives are gone
+    finally:
+        r.close()
