@@ -26,7 +26,7 @@ import math
 from typing import Any
 
 from drivers.clock import Clock
-from drivers.errors import DeviceError, DeviceTimeout
+from drivers.errors import DeviceError, DeviceTimeout, PortError
 from drivers.interfaces import DriveBase, Speaker
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.models import MODELS, PioneerModel, model_for
@@ -71,6 +71,8 @@ class P2OS(DriveBase, Speaker):
         self._baud = config.baud
         self._error: BaseException | None = None
         self._limits = DriveLimits(max_v=config.max_speed, max_w=config.max_turn_rate)
+        self._reopen_at: float | None = None  # a dead port is re-opened then (reconnect: true)
+        self._backoff = config.reconnect_backoff
 
     # ---- public API --------------------------------------------------------
     @property
@@ -108,13 +110,45 @@ class P2OS(DriveBase, Speaker):
 
     @property
     def lost(self) -> bool:
-        return self._session is not None and self._session.lost
+        return self._reopen_at is not None or (self._session is not None and self._session.lost)
 
     def _check_failed(self) -> None:
         if self._error is not None:
             raise self._error
-        if self._runner is not None:
+        runner = self._runner
+        if runner is None:
+            return
+        if (runner.failure is not None and isinstance(runner.failure, PortError) and self.config.reconnect
+                and self._opened and not self._closed):
+            self._reopen()  # a pulled cable with reconnect on: the base is lost until it is back
+            return
+        runner.check()
+
+    def _reopen(self) -> None:
+        """Re-open a port that died, at most once per back-off; never blocks (the new session handshakes)."""
+        now = self.clock.now()
+        if self._reopen_at is None:
+            log.error("%s: %s; reconnecting in %.1f s", self.name, self._runner.failure, self._backoff)
+            self._reopen_at = now + self._backoff
+            if self._owns_port and self._port is not None:
+                self._port.close()
+            return
+        if now < self._reopen_at:
+            return
+        if not self._owns_port:  # someone else's port (a test's pty): nothing to re-open
+            self._reopen_at = None
             self._runner.check()
+        self._runner.close()
+        try:
+            self._port = open_port(self.config.port, baudrate=self._baud, timeout=READ_TIMEOUT)
+        except PortError as exc:
+            self._backoff = min(self._backoff * 2.0, self.config.reconnect_backoff_max)
+            self._reopen_at = now + self._backoff
+            log.warning("%s: reconnect failed (%s); next try in %.1f s", self.name, exc, self._backoff)
+            return
+        self._reopen_at = None
+        self._backoff = self.config.reconnect_backoff
+        self._start_runner(reconnecting=True)
 
     def _state_now(self) -> BaseState:
         return self._state
@@ -123,13 +157,13 @@ class P2OS(DriveBase, Speaker):
         if not self._opened:
             raise DeviceError(f"{self.name}: drive() before open()")
         runner, session = self._runner, self._session
-        if runner is None or session is None:
-            return
+        if runner is None or session is None or self._reopen_at is not None:
+            return  # no port right now (reconnecting): nothing to command
         a, b = self._native(v, w)
         with runner.lock:
             data = session.command(a, b, self.clock.now())
         runner.send(data, key=MOTION)  # b"" while lost or handshaking: nothing to command
-        runner.check()
+        self._check_failed()
 
     def stop(self) -> None:
         """Zero motion, now, ahead of anything queued; never waits, never raises (half-open or dead port)."""
@@ -161,13 +195,18 @@ class P2OS(DriveBase, Speaker):
             self._release()  # a failed open() must not keep the serial port locked
             raise
 
-    def _connect(self) -> None:
-        cfg, port = self.config, self._port
+    def _start_runner(self, reconnecting: bool = False) -> None:
+        port = self._port
         assert port is not None
-        self._error = None
-        self._session = P2OSSession(cfg, name=self.name, url=port.url, serial="://" not in port.url)
+        self._session = P2OSSession(self.config, name=self.name, url=port.url, serial="://" not in port.url,
+                                    reconnecting=reconnecting)
         self._runner = self._make_runner(self._session, port, self.clock, name=self.name, on_events=self._on_events)
         self._runner.start()
+
+    def _connect(self) -> None:
+        cfg = self.config
+        self._error = None
+        self._start_runner()
         n = len(self._session.plan)
         bound = n * cfg.sync_tries * (3 * cfg.sync_timeout + 0.5) + cfg.config_timeout + cfg.lost_after + 5.0
         session = self._session

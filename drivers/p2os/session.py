@@ -116,6 +116,7 @@ class P2OSSession:
     name: str = "p2os"
     url: str = ""
     serial: bool = True  # a serial line has a baud rate to find; TCP (MobileSim) has not
+    reconnecting: bool = False  # a re-handshake after a loss: failures retry with back-off instead of failing
     parser: Parser = field(default_factory=Parser)
 
     def __post_init__(self) -> None:
@@ -129,7 +130,7 @@ class P2OSSession:
         self._events: list[Any] = []
         self._out = bytearray()
         self._started = False
-        self._reconnecting = False
+        self._reconnecting = self.reconnecting
         self._backoff = cfg.reconnect_backoff
         self._retry_at: float | None = None
         self._deadline = 0.0  # of the current set-up phase (config, enable, settle)

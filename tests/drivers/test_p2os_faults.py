@@ -217,3 +217,45 @@ def test_failed_open_releases_the_port_it_opened(tmp_path) -> None:
         open_port(pair.slave_path, exclusive=True).close()  # would fail if the driver still held its lock
         with pytest.raises(PortError):
             P2OS(P2OSConfig(port=str(tmp_path / "ttyNOPE")), clock, runner=lockstep(lambda: clock.advance(0.01))).open()
+
+
+def test_pulled_cable_with_reconnect_reopens_the_port_and_recovers() -> None:
+    """A TCP robot (MobileSim's port) that goes away and comes back on the same address."""
+    import socket
+    import threading
+
+    from drivers.clock import RealClock
+    from drivers.p2os.config import P2OSConfig
+    from drivers.p2os.driver import P2OS
+    from fakes.p2os.serve import SteppingCore
+    from fakes.runner import RealTimeServer
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        tcp = s.getsockname()[1]
+    server = RealTimeServer(lambda: SteppingCore(FakeP2OSConfig()), tcp=tcp).start()
+    cfg = P2OSConfig(port=server.address, reconnect=True, reconnect_backoff=0.1, reconnect_backoff_max=0.4,
+                     sync_timeout=0.2, sync_tries=1)
+    drv = P2OS(cfg, RealClock())
+    wake = threading.Event()
+
+    def wait_for(cond, limit: float) -> bool:
+        deadline = time.monotonic() + limit
+        while not cond():
+            if time.monotonic() > deadline:
+                return False
+            drv.drive(0.1, 0.0)  # the loop keeps asking; while lost it must neither raise nor block
+            wake.wait(0.02)
+        return True
+
+    try:
+        drv.open()
+        server.stop()  # the cable is pulled: the socket closes
+        assert wait_for(lambda: drv.lost, 5.0)
+        server = RealTimeServer(lambda: SteppingCore(FakeP2OSConfig()), tcp=tcp).start()
+        assert wait_for(lambda: not drv.lost, 10.0)
+        t = drv.state().timestamp
+        assert wait_for(lambda: drv.state().timestamp > t, 2.0) and drv.state().motors_enabled
+    finally:
+        drv.close()
+        server.stop()
