@@ -310,6 +310,11 @@ class ThreadedRunner(Runner):
             elif not self._stop.is_set():
                 self._service(b"", self.clock.now())
 
+    def discard_input(self) -> int:
+        """Drop what is buffered without reading it: only the reader thread reads this port."""
+        self.port.reset_input_buffer()
+        return 0
+
     def _closing_done(self) -> bool:
         return self._closed  # close() asked and the queues are empty (checked with _qlock held)
 

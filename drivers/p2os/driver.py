@@ -113,16 +113,14 @@ class P2OS(DriveBase, Speaker):
         return self._reopen_at is not None or (self._session is not None and self._session.lost)
 
     def _check_failed(self) -> None:
+        runner = self._runner
+        if runner is not None and runner.failure is not None:  # the root cause first, then the session's verdict
+            if isinstance(runner.failure, PortError) and self.config.reconnect and self._opened and not self._closed:
+                self._reopen()  # a pulled cable with reconnect on: the base is lost until it is back
+                return
+            runner.check()
         if self._error is not None:
             raise self._error
-        runner = self._runner
-        if runner is None:
-            return
-        if (runner.failure is not None and isinstance(runner.failure, PortError) and self.config.reconnect
-                and self._opened and not self._closed):
-            self._reopen()  # a pulled cable with reconnect on: the base is lost until it is back
-            return
-        runner.check()
 
     def _reopen(self) -> None:
         """Re-open a port that died, at most once per back-off; never blocks (the new session handshakes)."""
