@@ -45,6 +45,32 @@ class DeviceTimeout(DeviceError, TimeoutError):
     """A device did not answer (or stopped reporting) within its deadline."""
 
 
+class DeviceFailed(DeviceError):
+    """A device's runner (its I/O thread, its port or its session) failed; raised from the next call.
+
+    `device` names the device, `cause` is the original exception (also `__cause__`),
+    so a failure in a thread is never lost and never reported without its origin.
+    Build one with `DeviceFailed.of()`: a dead port gives a `PortFailed`, which is
+    also a `PortError`, so code that handles a pulled cable keeps working.
+    """
+
+    device: str = ""
+    cause: BaseException | None = None
+    where: str = ""
+
+    @classmethod
+    def of(cls, device: str, cause: BaseException, where: str = "runner") -> "DeviceFailed":
+        kind = PortFailed if isinstance(cause, PortError) else DeviceFailed
+        err = kind(f"{device}: {where} failed: {type(cause).__name__}: {cause}")
+        err.device, err.cause, err.where = device, cause, where
+        err.__cause__ = cause
+        return err
+
+
+class PortFailed(DeviceFailed, PortError):
+    """A runner's port died (cable pulled, device reset, write timed out)."""
+
+
 class DeviceClosed(DeviceError):
     """A device was used after `close()`."""
 
