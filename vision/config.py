@@ -128,6 +128,44 @@ class AttentionConfig:
 
 
 @dataclass(frozen=True)
+class ModelConfig:
+    """The followed target's appearance model (issue 11); defaults tuned on the development sequences."""
+
+    enabled: bool = spec(True, doc="carry the followed target with the appearance model (off: colour blobs only)")
+    template: int = spec(64, ge=32, le=256, doc="side of the fixed-size search window the frame is resized to", unit="px")
+    cell: int = spec(4, ge=2, le=8, doc="HOG cell side in the template", unit="px")
+    padding: float = spec(1.0, ge=0.2, le=4.0, doc="context around the target in the search window, per side, "
+                          "as a fraction of the mean of its width and height")
+    cf_rate: float = spec(0.02, gt=0.0, le=1.0, doc="correlation filter learning rate")
+    colour_rate: float = spec(0.04, ge=0.0, le=1.0, doc="colour histogram learning rate (Staple: 0.04)")
+    merge: float = spec(0.3, ge=0.0, le=1.0, doc="weight of the colour response in the merged one (Staple: 0.3)")
+    lam: float = spec(1e-3, gt=0.0, doc="correlation filter regulariser (Staple: 1e-3)")
+    sigma: float = spec(1.0 / 16.0, gt=0.0, le=1.0, doc="Gaussian label width over the target size (Staple: 1/16)")
+    inner_padding: float = spec(0.2, ge=0.0, le=0.45, doc="object histogram from the box shrunk by this "
+                                "fraction of its mean side (Staple: 0.2)")
+    scales: int = spec(17, ge=1, le=65, doc="scale filter samples (1: fixed scale)")
+    scale_step: float = spec(1.03, gt=1.0, le=1.2, doc="ratio between neighbouring scale samples")
+    scale_rate: float = spec(0.025, gt=0.0, le=1.0, doc="scale filter learning rate (DSST: 0.025)")
+    scale_every: int = spec(2, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
+    psr_full: float = spec(12.0, gt=0.0, doc="PSR that counts as full confidence")
+    lost: float = spec(0.3, ge=0.0, le=1.0, doc="confidence below which the target is lost (calibrated on the "
+                       "development sequences, see docs/readme/vision-tracking.md)")
+    relock: float = spec(0.45, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
+    redetect_windows: int = spec(4, ge=1, le=64, doc="windows evaluated per frame while the target is lost")
+    distractor_weight: float = spec(1.0, ge=0.0, doc="weight of look-alike regions near the target in the "
+                                    "background histogram")
+    give_up: int = spec(300, ge=1, doc="frames the model searches for a lost target before its track is dropped")
+    warn_share: float = spec(0.1, ge=0.0, le=1.0, doc="warn when a new model's colours match more than this "
+                             "share of the rest of the frame")
+
+    def __post_init__(self) -> None:
+        check_bounds(self)
+        if self.relock < self.lost:
+            raise ValueError(f"relock {self.relock} is below lost {self.lost}: a re-detected target would count as lost")
+
+
+
+@dataclass(frozen=True)
 class PerceptionConfig:
     """The `perception:` section of a robot config (`type: tracking`)."""
 
@@ -148,6 +186,8 @@ class PerceptionConfig:
     drop_moving_frames: bool = spec(False, doc="seed 000: skip detection on frames taken while the camera moves")
     motion: MotionConfig = spec(default_factory=MotionConfig, doc="frame differencing: ego-motion frames "
                                 "(seed 000) and the moving-region search for a target that moves")
+    model: ModelConfig = spec(default_factory=ModelConfig, doc="the followed target's appearance model (correlation "
+                              "filter, colour against background, scale): carries it while it is sure")
 
     def __post_init__(self) -> None:
         check_bounds(self)

@@ -1,0 +1,112 @@
+"""Features and patches for the correlation filters: a fixed-size window cut from the frame, and
+HOG-like gradient-orientation cells plus a grey cell, on numpy only.
+
+Why HOG-like and not raw grey: grey correlation (MOSSE) locks onto edges and
+drifts with lighting; cell histograms of gradient orientation (Dalal and
+Triggs, CVPR 2005; the CF in Staple uses 4 px cells) keep the shape and
+forgive blur and brightness. Here: 9 unsigned orientation bins, each pixel's
+gradient magnitude split linearly between its two nearest bins, summed per
+cell, each cell normalised by the energy of its 3x3 neighbourhood and
+clipped (as HOG's block normalisation does), plus the cell's mean grey
+level. Every function accepts a batch (N, H, W) so the scale filter computes
+its 17 patches in one pass.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+ORIENTATIONS = 9
+CHANNELS = ORIENTATIONS + 1
+_CLIP = 0.2  # HOG's clipping of normalised cell values (Dalal and Triggs use 0.2)
+_EPS = 1e-4
+
+
+def crop_resize(image: np.ndarray, cx: float, cy: float, w: float, h: float, out_w: int, out_h: int) -> np.ndarray:
+    """The image region of size w x h centred at (cx, cy), resized to out_w x out_h.
+
+    Cost depends only on the output size and the region (never on the
+    frame's size): the region is a view of the frame, a border outside the
+    image is replicated, and downscaling averages (INTER_AREA) so fine
+    texture does not alias.
+    """
+    H, W = image.shape[:2]
+    w, h = max(1.0, w), max(1.0, h)
+    x0, y0 = int(round(cx - (w - 1) / 2.0)), int(round(cy - (h - 1) / 2.0))
+    x1, y1 = x0 + max(1, int(round(w))), y0 + max(1, int(round(h)))
+    cx0, cy0, cx1, cy1 = max(0, x0), max(0, y0), min(W, x1), min(H, y1)
+    if cx1 <= cx0 or cy1 <= cy0:  # wholly outside: the nearest edge pixel, replicated
+        px = min(max(int(round(cx)), 0), W - 1)
+        py = min(max(int(round(cy)), 0), H - 1)
+        reg = image[py:py + 1, px:px + 1]
+    else:
+        reg = image[cy0:cy1, cx0:cx1]
+        if (cx0, cy0, cx1, cy1) != (x0, y0, x1, y1):
+            reg = cv2.copyMakeBorder(reg, cy0 - y0, y1 - cy1, cx0 - x0, x1 - cx1, cv2.BORDER_REPLICATE)
+    # averaging only where bilinear would skip pixels (more than 2:1)
+    interp = cv2.INTER_AREA if reg.shape[1] > 2 * out_w or reg.shape[0] > 2 * out_h else cv2.INTER_LINEAR
+    return cv2.resize(reg, (out_w, out_h), interpolation=interp)
+
+
+def grey(patch_bgr: np.ndarray) -> np.ndarray:
+    """float32 grey in 0..1."""
+    return cv2.cvtColor(patch_bgr, cv2.COLOR_BGR2GRAY).astype(np.float32) * (1.0 / 255.0)
+
+
+_FOLD = np.arange(2 * ORIENTATIONS + 2, dtype=np.int32) % ORIENTATIONS  # sector (angle 2 pi is sector 18) to bin
+_CELL_INDEX: dict[tuple[int, int, int, int], np.ndarray] = {}
+
+
+def _cell_index(n: int, h: int, w: int, cell: int) -> np.ndarray:
+    """Per pixel of an (n, h, w) stack: its cell's index times ORIENTATIONS (cached per shape)."""
+    key = (n, h, w, cell)
+    idx = _CELL_INDEX.get(key)
+    if idx is None:
+        hc, wc = h // cell, w // cell
+        cy = (np.arange(h) // cell)[:, None] * wc
+        cx = (np.arange(w) // cell)[None, :]
+        one = (cy + cx).astype(np.int32)
+        idx = ((np.arange(n, dtype=np.int32)[:, None, None] * (hc * wc) + one[None]) * ORIENTATIONS).ravel()
+        if len(_CELL_INDEX) > 64:
+            _CELL_INDEX.clear()
+        _CELL_INDEX[key] = idx
+    return idx
+
+
+def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
+    """(N, H, W) grey in 0..1 -> (N, CHANNELS, H // cell, W // cell) float32 features."""
+    g = np.asarray(grey_batch, np.float32)
+    if g.ndim == 2:
+        g = g[None]
+    n, h, w = g.shape
+    hc, wc = h // cell, w // cell
+    h, w = hc * cell, wc * cell
+    g = np.ascontiguousarray(g[:, :h, :w])
+    gx = np.zeros_like(g)
+    gy = np.zeros_like(g)
+    np.subtract(g[:, :, 2:], g[:, :, :-2], out=gx[:, :, 1:-1])
+    np.subtract(g[:, 2:, :], g[:, :-2, :], out=gy[:, 1:-1, :])
+    mag, ang = cv2.cartToPolar(gx.reshape(-1, w), gy.reshape(-1, w))
+    # unsigned orientation: 2 * ORIENTATIONS signed sectors folded in two; each pixel's magnitude split
+    # linearly between its two nearest bins
+    pos = ang.ravel() * (ORIENTATIONS / np.pi)
+    sector = pos.astype(np.int32)
+    m = mag.ravel()
+    hi_part = (pos - sector) * m
+    base = _cell_index(n, h, w, cell)
+    size = n * hc * wc * ORIENTATIONS
+    hist = np.bincount(base + _FOLD[sector], m - hi_part, size)
+    hist += np.bincount(base + _FOLD[sector + 1], hi_part, size)
+    hist = hist.astype(np.float32).reshape(n, hc, wc, ORIENTATIONS).transpose(0, 3, 1, 2)
+    # block normalisation: each cell by the gradient energy of its 3x3 cell neighbourhood (one filter
+    # over the stacked batch: the rows where two samples meet see a little of each other, the same way
+    # every time)
+    energy = (hist * hist).sum(axis=1).reshape(n * hc, wc)
+    block = cv2.boxFilter(energy, -1, (3, 3), normalize=False, borderType=cv2.BORDER_REPLICATE).reshape(n, hc, wc)
+    out = np.empty((n, CHANNELS, hc, wc), np.float32)
+    np.multiply(hist, 1.0 / np.sqrt(block + _EPS)[:, None], out=out[:, :ORIENTATIONS])
+    np.minimum(out[:, :ORIENTATIONS], _CLIP, out=out[:, :ORIENTATIONS])
+    out[:, :ORIENTATIONS] *= 0.5 / _CLIP
+    out[:, ORIENTATIONS] = g.reshape(n, hc, cell, wc, cell).mean(axis=(2, 4)) - 0.5
+    return out

@@ -1,0 +1,98 @@
+"""A target colour model that knows the background: object against surrounding-ring histograms.
+
+Why: a fixed colour class (a threshold box in one colour space) learnt from
+a box on a real image matches carpet, road or skin elsewhere in the frame.
+Comparing the object's colour histogram with its surroundings' (Staple,
+Bertinetto et al. CVPR 2016; DAT, Possegger et al. CVPR 2015) gives each
+pixel the probability that it belongs to the object rather than to what is
+around it, so colours shared with the background count for little.
+
+Histograms: 32 bins a channel over BGR (32^3 joint bins, as in Staple),
+updated online at `learning_rate`. Known distractors (regions near the
+target that look like it, found by the tracker) are added to the background
+histogram with `distractor_weight`, pushing their colours down.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BINS = 32
+_SHIFT = 3  # 256 / 32
+_EPS = 1e-6
+_PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actually seen
+
+
+def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
+    """Joint histogram bin of every pixel of a uint8 BGR patch (H, W) int32."""
+    p = patch_bgr.astype(np.int32) >> _SHIFT
+    return (p[..., 0] << 10) | (p[..., 1] << 5) | p[..., 2]
+
+
+def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    sel = idx[mask]
+    h = np.bincount(sel.ravel(), minlength=BINS ** 3).astype(np.float32)
+    return h / max(1.0, float(sel.size))
+
+
+class ColourModel:
+    """Per-target object and background histograms; `likelihood` is P(object | colour) per pixel."""
+
+    def __init__(self, learning_rate: float = 0.04, distractor_weight: float = 1.0) -> None:
+        self.learning_rate = learning_rate
+        self.distractor_weight = distractor_weight
+        self.fg: np.ndarray | None = None
+        self.bg: np.ndarray | None = None
+        self._lut: np.ndarray | None = None
+
+    @property
+    def ready(self) -> bool:
+        return self._lut is not None
+
+    def learn(self, patch_bgr: np.ndarray, fg_mask: np.ndarray, bg_mask: np.ndarray,
+              distractor_mask: np.ndarray | None = None, rate: float | None = None) -> None:
+        """Blend in the histograms of the object pixels (`fg_mask`) and the surroundings (`bg_mask`).
+
+        The first call sets them; later calls blend at `rate` (default the
+        model's learning rate). Distractor pixels join the background.
+        """
+        idx = bin_index(patch_bgr)
+        fg, bg = _hist(idx, fg_mask), _hist(idx, bg_mask)
+        if distractor_mask is not None and distractor_mask.any():
+            bg = bg + self.distractor_weight * _hist(idx, distractor_mask)
+        if self.fg is None or self.bg is None:
+            self.fg, self.bg = fg, bg
+        else:
+            r = self.learning_rate if rate is None else rate
+            self.fg = (1.0 - r) * self.fg + r * fg
+            self.bg = (1.0 - r) * self.bg + r * bg
+        # A colour seen in neither (new light on the target, say) is as likely object as not.
+        self._lut = ((self.fg + _PRIOR) / (self.fg + self.bg + 2 * _PRIOR)).astype(np.float32)
+
+    def likelihood(self, patch_bgr: np.ndarray) -> np.ndarray:
+        """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""
+        if self._lut is None:
+            raise RuntimeError("colour model: likelihood asked before anything was learnt")
+        return self._lut[bin_index(patch_bgr)]
+
+    def similarity(self, patch_bgr: np.ndarray, mask: np.ndarray) -> float:
+        """Bhattacharyya coefficient (0..1) between the object histogram and the pixels under `mask`."""
+        if self.fg is None:
+            return 0.0
+        h = _hist(bin_index(patch_bgr), mask)
+        return float(np.sqrt(h * self.fg).sum())
+
+    def frame_share(self, image_bgr: np.ndarray, exclude: tuple[int, int, int, int], threshold: float = 0.5,
+                    step: int = 4) -> float:
+        """Share of the frame outside `exclude` (x, y, w, h) whose pixels the model calls object.
+
+        Measured on every `step`-th pixel; a large share means the model will
+        find the target everywhere (the `--init` and `robot colours` warning).
+        """
+        sub = image_bgr[::step, ::step]
+        lik = self.likelihood(sub)
+        keep = np.ones(lik.shape, bool)
+        x, y, w, h = exclude
+        keep[max(0, y // step):(y + h + step - 1) // step, max(0, x // step):(x + w + step - 1) // step] = False
+        n = int(keep.sum())
+        return float((lik[keep] > threshold).sum()) / n if n else 0.0

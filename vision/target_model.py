@@ -1,0 +1,394 @@
+"""The followed target's own model: a Staple-style tracker (correlation filter + colour model + DSST scale).
+
+Why (issue 11): colour blobs from a threshold class merge with carpet or
+road on real images, and their bounding boxes are then not the target. This
+model is learnt from the target's box and its surroundings and carries the
+target by appearance:
+
+- a linear multi-channel correlation filter on HOG-like cells and grey
+  (vision.cf_features), learnt in closed form (ridge regression in the
+  Fourier domain) on a window of fixed template size: the window around the
+  target is resized to about `template` x `template` px, so a step costs the
+  same on a 128x96 or a 1280x720 frame;
+- a colour model (vision.colour_model): object against surrounding-ring
+  histograms, back-projected to a per-pixel likelihood and averaged over a
+  box of the target's size into a second response map; the two are merged
+  as Staple merges them: (1 - merge) * CF + merge * colour;
+- a DSST scale filter (vision.scale_filter) at the new position.
+
+The box is the model's: its centre and its scaled initial size (the aspect
+stays the initial one), clipped to the image. Confidence is the CF
+response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
+colour factor (the model's object likelihood inside the box against the
+ring). Below `lost` the model does not learn and the target is lost;
+re-detection then evaluates the model at the last position, on rings of
+windows around it and finally over the whole frame, a bounded number of
+windows per frame, and re-locks only on a candidate whose confidence
+reaches `relock` in two consecutive frames at about the same place.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterator
+
+import cv2
+import numpy as np
+
+from vision.cf_features import crop_resize, grey, hog_cells
+from vision.colour_model import ColourModel
+from vision.config import ModelConfig
+from vision.scale_filter import ScaleFilter
+from vision.types import Rect
+
+
+@dataclass(frozen=True)
+class ModelStep:
+    """What the model says about one frame."""
+
+    box: Rect  # clipped to the image
+    centre: tuple[float, float]
+    confidence: float  # 0..1
+    psr: float
+    colour: float  # colour factor 0..1
+    lost: bool
+
+
+class TargetModel:
+    """One target's Staple-style tracker. Full-frame pixel coordinates; BGR uint8 frames."""
+
+    def __init__(self, cfg: ModelConfig, image: np.ndarray, box: Rect) -> None:
+        if image.ndim != 3 or image.shape[2] != 3:
+            raise ValueError(f"target model: expected a BGR image (h, w, 3), got {image.shape}")
+        H, W = image.shape[:2]
+        box = box.clip(W, H)
+        if box.empty:
+            raise ValueError("target model: the box lies outside the image")
+        self.cfg = cfg
+        self.frame_size = (W, H)
+        self.centre = box.centre
+        self.base = (float(box.w), float(box.h))
+        self.scale = 1.0
+        avg = (box.w + box.h) / 2.0
+        win = (box.w + 2 * cfg.padding * avg, box.h + 2 * cfg.padding * avg)
+        self.k = cfg.template / math.sqrt(win[0] * win[1])  # template px per image px at scale 1
+        c = cfg.cell
+        self.cells = (_fft_size(win[0] * self.k / c), _fft_size(win[1] * self.k / c))
+        self.tsize = (self.cells[0] * c, self.cells[1] * c)  # template w, h (px)
+        wc, hc = self.cells
+        self._hann = np.outer(np.hanning(hc + 2)[1:-1], np.hanning(wc + 2)[1:-1]).astype(np.float32)
+        sig = math.sqrt(box.w * box.h) * self.k / c * cfg.sigma
+        iy = np.arange(hc) - hc // 2
+        ix = np.arange(wc) - wc // 2
+        y = np.exp(-0.5 * (iy[:, None] ** 2 + ix[None, :] ** 2) / (sig * sig))
+        self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1)))
+        self._fy = np.fft.fftfreq(hc)[:, None]
+        self._fx = np.fft.rfftfreq(wc)[None, :]
+        self._num: np.ndarray | None = None
+        self._den: np.ndarray | None = None
+        self.colour = ColourModel(cfg.colour_rate, cfg.distractor_weight)
+        self.scaler = ScaleFilter(self.base, cfg.scales, cfg.scale_step, rate=cfg.scale_rate) if cfg.scales > 1 else None
+        self._masks()
+        self.lost = False
+        self.lost_frames = 0
+        self._frames = 0
+        self._candidates: Iterator[tuple[float, float]] | None = None
+        self._tentative: tuple[float, float] | None = None
+        self._distractors: list[tuple[int, int]] = []
+        self.last = ModelStep(self.box, self.centre, 1.0, math.inf, 1.0, False)
+        self._learn(image, rate=1.0)
+
+    def shift(self, dx: float, dy: float) -> None:
+        """The camera turned: the target moved by (dx, dy) px in the image."""
+        self.centre = self._clamp((self.centre[0] + dx, self.centre[1] + dy))
+
+    # -- geometry ------------------------------------------------------------------------
+    @property
+    def size(self) -> tuple[float, float]:
+        return self.base[0] * self.scale, self.base[1] * self.scale
+
+    @property
+    def box(self) -> Rect:
+        w, h = self.size
+        cx, cy = self.centre
+        r = Rect(int(round(cx - (w - 1) / 2.0)), int(round(cy - (h - 1) / 2.0)), max(1, int(round(w))),
+                 max(1, int(round(h))))
+        W, H = self.frame_size
+        clipped = r.clip(W, H)
+        return clipped if not clipped.empty else Rect(min(max(0, r.x), W - 1), min(max(0, r.y), H - 1), 1, 1)
+
+    def _masks(self) -> None:
+        """Template-pixel masks: the object core (box shrunk by inner padding) and the ring outside the box."""
+        tw, th = self.tsize
+        bw, bh = self.base[0] * self.k, self.base[1] * self.k
+        avg = (bw + bh) / 2.0
+        fw, fh = max(2.0, bw - self.cfg.inner_padding * avg), max(2.0, bh - self.cfg.inner_padding * avg)
+        cx, cy = (tw - 1) / 2.0, (th - 1) / 2.0
+        ys, xs = np.mgrid[0:th, 0:tw]
+        self._fg = (np.abs(xs - cx) <= fw / 2.0) & (np.abs(ys - cy) <= fh / 2.0)
+        self._bg = ~((np.abs(xs - cx) <= bw / 2.0) & (np.abs(ys - cy) <= bh / 2.0))
+        self._obj = (max(1, int(round(bw))), max(1, int(round(bh))))
+
+    def _window(self, image: np.ndarray, centre: tuple[float, float]) -> np.ndarray:
+        tw, th = self.tsize
+        s = self.scale / self.k
+        return crop_resize(image, centre[0], centre[1], tw * s, th * s, tw, th)
+
+    # -- the two learners ----------------------------------------------------------------
+    def _cells(self, patch: np.ndarray) -> np.ndarray:
+        return hog_cells(grey(patch), self.cfg.cell)[0]
+
+    def _learn(self, image: np.ndarray, rate: float | None = None, patch: np.ndarray | None = None,
+               cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0), scale_shift: int | None = None) -> None:
+        """Blend in the target at the current centre. Given the search window's `patch` and its `cells`
+        and the target's offset in it (`shift`, cells), they are re-centred instead of cut again."""
+        first = self._num is None or self._den is None or rate == 1.0
+        if patch is None or cells is None:
+            patch = self._window(image, self.centre)
+            cells = self._cells(patch)
+            shift, xf = (0.0, 0.0), None
+        # Re-centred on the target: by whole cells in space (the window stays put), then by the fraction
+        # left in the Fourier domain (window and all, by under half a cell)
+        dx, dy = shift
+        sx, sy = int(round(dx)), int(round(dy))
+        if sx or sy:
+            cells = np.roll(cells, (-sy, -sx), axis=(1, 2))
+            xf = None
+        if xf is None:
+            xf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+        if dx != sx or dy != sy:
+            xf = xf * np.exp(2j * np.pi * (self._fy * (dy - sy) + self._fx * (dx - sx)))
+        num = np.conj(xf) * self._yf
+        den = np.real(xf * np.conj(xf)).sum(axis=0)
+        if first:
+            self._num, self._den = num, den
+        else:
+            r = self.cfg.cf_rate if rate is None else rate
+            self._num = (1.0 - r) * self._num + r * num
+            self._den = (1.0 - r) * self._den + r * den
+        fg, bg = self._fg, self._bg
+        if sx or sy:
+            c = self.cfg.cell
+            fg = np.roll(fg, (sy * c, sx * c), axis=(0, 1))
+            bg = np.roll(bg, (sy * c, sx * c), axis=(0, 1))
+        dis = self._distractor_mask() & bg if self._distractors else None
+        self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else None)
+        if self.scaler is not None:
+            if first:
+                self.scaler.learn(image, self.centre, self.size, rate=1.0)
+            elif scale_shift is not None:
+                self.scaler.learn(None, self.centre, self.size, shift=scale_shift)
+
+    def _distractor_mask(self) -> np.ndarray:
+        tw, th = self.tsize
+        m = np.zeros((th, tw), bool)
+        ow, oh = self._obj
+        for x, y in self._distractors:
+            m[max(0, y - oh // 2):y + oh // 2 + 1, max(0, x - ow // 2):x + ow // 2 + 1] = True
+        return m
+
+    def _responses(self, patch: np.ndarray, zf: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """CF and colour response maps on the cell grid, centred (index hc//2, wc//2 = no shift), and the PSR."""
+        assert self._num is not None and self._den is not None
+        cf = np.fft.irfft2((self._num * zf).sum(axis=0) / (self._den + self.cfg.lam), s=self._hann.shape)
+        wc, hc = self.cells
+        cf = np.roll(cf, (hc // 2, wc // 2), axis=(0, 1)).astype(np.float32)
+        lik = self.colour.likelihood(patch)
+        ow, oh = self._obj
+        box = cv2.boxFilter(lik, -1, (min(ow, lik.shape[1]), min(oh, lik.shape[0])), normalize=True,
+                            borderType=cv2.BORDER_CONSTANT)
+        tw, th = self.tsize
+        c = self.cfg.cell
+        iy = np.clip(np.round((th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)).astype(int), 0, th - 1)
+        ix = np.clip(np.round((tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)).astype(int), 0, tw - 1)
+        col = box[np.ix_(iy, ix)]
+        return cf, col, _psr(cf)
+
+    def _evaluate(self, image: np.ndarray, centre: tuple[float, float]) -> "_Found":
+        """Locate the target in the window at `centre`."""
+        patch = self._window(image, centre)
+        cells = self._cells(patch)
+        zf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+        cf, col, psr = self._responses(patch, zf)
+        m = self.cfg.merge
+        merged = (1.0 - m) * cf + m * col
+        py, px = np.unravel_index(int(np.argmax(merged)), merged.shape)
+        wc, hc = self.cells
+        dx = px - wc // 2 + _subpixel(merged, py, px, 1)
+        dy = py - hc // 2 + _subpixel(merged, py, px, 0)
+        step = self.cfg.cell * self.scale / self.k
+        new = (centre[0] + dx * step, centre[1] + dy * step)
+        colour = float(col[py, px])
+        conf = min(1.0, psr / self.cfg.psr_full) * min(1.0, 2.0 * colour) if math.isfinite(psr) else 0.0
+        return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col)
+
+    # -- the frame -----------------------------------------------------------------------
+    def step(self, image: np.ndarray) -> ModelStep:
+        """Track one frame: locate, re-scale, learn when confident; search for the target while lost."""
+        H, W = image.shape[:2]
+        self.frame_size = (W, H)
+        if self.lost:
+            return self._search(image)
+        f = self._evaluate(image, self.centre)
+        self.centre = self._clamp(f.centre)
+        if f.confidence >= self.cfg.lost:
+            shift = self._rescale(image)
+            self._note_distractors(f.colour_map)
+            self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift)
+            self.lost_frames = 0
+        else:
+            self._lose()
+        self.last = ModelStep(self.box, self.centre, f.confidence, f.psr, f.colour, self.lost)
+        return self.last
+
+    def _rescale(self, image: np.ndarray) -> int | None:
+        """Apply the scale filter's estimate; the scale steps taken (None: no scale filter)."""
+        self._frames += 1
+        if self.scaler is None or self._frames % self.cfg.scale_every:
+            return None
+        f, steps = self.scaler.estimate(image, self.centre, self.size)
+        W, H = self.frame_size
+        bw, bh = self.base
+        lo = max(0.2, 6.0 / min(bw, bh))
+        hi = max(lo, min(5.0, W / bw, H / bh))
+        new = min(max(self.scale * f, lo), hi)
+        if new != self.scale * f:
+            steps = 0 if new == self.scale else steps
+        self.scale = new
+        return steps
+
+    def _note_distractors(self, col: np.ndarray) -> None:
+        """Colour-response peaks away from the target that rival it: their colours join the background."""
+        self._distractors = []
+        if self.cfg.distractor_weight <= 0:
+            return
+        wc, hc = self.cells
+        ow, oh = self._obj
+        c = self.cfg.cell
+        top = float(col[hc // 2, wc // 2])
+        if top <= 0:
+            return
+        peaks = (col >= cv2.dilate(col, np.ones((3, 3), np.uint8))) & (col > 0.7 * top)
+        tw, th = self.tsize
+        for y, x in zip(*np.nonzero(peaks)):
+            px, py = (tw - 1) / 2.0 + c * (x - wc // 2), (th - 1) / 2.0 + c * (y - hc // 2)
+            if abs(px - (tw - 1) / 2.0) > ow or abs(py - (th - 1) / 2.0) > oh:
+                self._distractors.append((int(round(px)), int(round(py))))
+
+    def _clamp(self, p: tuple[float, float]) -> tuple[float, float]:
+        W, H = self.frame_size
+        return min(max(p[0], 0.0), W - 1.0), min(max(p[1], 0.0), H - 1.0)
+
+    def _lose(self) -> None:
+        self.lost = True
+        self.lost_frames = 1
+        self._candidates = self._search_centres()
+        self._tentative = None
+
+    def _search_centres(self) -> Iterator[tuple[float, float]]:
+        """Windows around the last position, ring after ring, then tiles over the whole frame, forever."""
+        W, H = self.frame_size
+        tw, th = self.tsize
+        s = self.scale / self.k
+        sw, sh = tw * s * 0.5, th * s * 0.5  # neighbouring windows overlap by half
+        cx, cy = self.centre
+        for ring in (1, 2):
+            for j in range(-ring, ring + 1):
+                for i in range(-ring, ring + 1):
+                    if max(abs(i), abs(j)) == ring:
+                        p = (cx + i * sw, cy + j * sh)
+                        if 0 <= p[0] < W and 0 <= p[1] < H:
+                            yield p
+        while True:
+            for y in np.arange(sh / 2.0, H + sh / 2.0, sh):
+                for x in np.arange(sw / 2.0, W + sw / 2.0, sw):
+                    yield float(min(x, W - 1)), float(min(y, H - 1))
+
+    def _search(self, image: np.ndarray) -> ModelStep:
+        """While lost: the last position and then `redetect_windows` - 1 more windows; verify, then re-lock."""
+        self.lost_frames += 1
+        cfg = self.cfg
+        starts = [self._tentative or self.centre]
+        assert self._candidates is not None
+        starts += [next(self._candidates) for _ in range(cfg.redetect_windows - 1)]
+        best = None
+        for c in starts:
+            f = self._evaluate(image, c)
+            if best is None or f.confidence > best[1]:
+                best = (self._clamp(f.centre), f.confidence, f.psr, f.colour)
+        assert best is not None
+        new, conf, psr, colour = best
+        if conf >= cfg.relock:
+            t = self._tentative
+            near = t is not None and math.hypot(new[0] - t[0], new[1] - t[1]) <= 0.5 * max(self.size)
+            if near:
+                self.centre = new
+                self.lost = False
+                self.lost_frames = 0
+                self._tentative = None
+                self._rescale(image)
+                self._learn(image)
+                self.last = ModelStep(self.box, self.centre, conf, psr, colour, False)
+                return self.last
+            self._tentative = new
+        else:
+            self._tentative = None
+        self.last = ModelStep(self.box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True)
+        return self.last
+
+
+def _fft_size(cells: float) -> int:
+    """The nearest even cell count of only factors 2, 3 and 5 (fast FFTs), at least 6."""
+    best = 6
+    for n in range(6, 129, 2):
+        m = n
+        for p in (2, 3, 5):
+            while m % p == 0:
+                m //= p
+        if m == 1 and abs(n - cells) < abs(best - cells):
+            best = n
+    return best
+
+
+@dataclass
+class _Found:
+    centre: tuple[float, float]
+    confidence: float
+    psr: float
+    colour: float
+    patch: np.ndarray
+    cells: np.ndarray
+    zf: np.ndarray
+    shift: tuple[float, float]  # the target's offset from the window centre, cells
+    colour_map: np.ndarray
+
+
+def _psr(resp: np.ndarray, exclude: int = 2) -> float:
+    """Peak-to-sidelobe ratio: peak minus the sidelobe mean, over its std, a (2e+1)^2 peak window excluded."""
+    py, px = np.unravel_index(int(np.argmax(resp)), resp.shape)
+    peak = float(resp[py, px])
+    win = resp[max(0, py - exclude):py + exclude + 1, max(0, px - exclude):px + exclude + 1]
+    n = resp.size - win.size
+    if n < 2:
+        return math.inf
+    s = float(resp.sum()) - float(win.sum())
+    s2 = float(np.vdot(resp, resp)) - float(np.vdot(win, win))
+    mean = s / n
+    sd = math.sqrt(max(0.0, s2 / n - mean * mean))
+    return (peak - mean) / sd if sd > 1e-9 else math.inf
+
+
+def _subpixel(resp: np.ndarray, py: int, px: int, axis: int) -> float:
+    """Parabolic interpolation of the peak along one axis (no wrap: a border peak stays put)."""
+    h, w = resp.shape
+    if axis == 1:
+        if not 0 < px < w - 1:
+            return 0.0
+        a, b, c = resp[py, px - 1], resp[py, px], resp[py, px + 1]
+    else:
+        if not 0 < py < h - 1:
+            return 0.0
+        a, b, c = resp[py - 1, px], resp[py, px], resp[py + 1, px]
+    den = a - 2.0 * b + c
+    return float(np.clip(0.5 * (a - c) / den, -0.5, 0.5)) if abs(den) > 1e-12 else 0.0
