@@ -3,8 +3,12 @@
 SOURCE is a video file, a folder of numbered images (sorted by the numbers
 in their names, so img2 comes before img10), or a camera index. Columns
 (a contract; keep them): frame (from 0, in source order), id, x, y, w, h,
-distance, confidence; a frame where nothing is seen gets one row with only
-the frame number. `--init x,y,w,h` starts on a box in the first frame, as
+distance, confidence, followed (1 on the row of the target attention
+follows, else 0); a frame where nothing is seen gets one row with only the
+frame number. While the followed target's model has lost it, its row stays,
+predicted where it was last, with a confidence below `perception.model.lost`.
+At the end, frames, ms per frame (median, p95) and frames lost go to the log
+(standard error). `--init x,y,w,h` starts on a box in the first frame, as
 tracking benchmarks do: with no colour configured the colour class is learnt
 from the box. `--annotate OUT.mp4` writes the video with boxes, ids and the
 followed target's search window drawn.
@@ -17,9 +21,11 @@ import csv
 import logging
 import math
 import re
+import statistics
 import sys
+import time
 from pathlib import Path
-from typing import Iterator, TextIO
+from typing import TYPE_CHECKING, Iterator, TextIO
 
 import cv2
 import numpy as np
@@ -30,9 +36,12 @@ from drivers.types import Intrinsics
 from vision.config import PerceptionConfig
 from vision.types import Percept, Rect
 
+if TYPE_CHECKING:
+    from vision.pipeline import Pipeline
+
 log = logging.getLogger(__name__)
 
-COLUMNS = ("frame", "id", "x", "y", "w", "h", "distance", "confidence")
+COLUMNS = ("frame", "id", "x", "y", "w", "h", "distance", "confidence", "followed")
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm", ".webp"}
 
 
@@ -144,11 +153,46 @@ def _folder_frames(files: list[Path]) -> Iterator[np.ndarray]:
 def write_rows(writer: "csv._writer", frame: int, percept: Percept) -> None:
     """One row per reported target, or one row with only the frame number when nothing is seen."""
     if not percept.targets:
-        writer.writerow([frame, "", "", "", "", "", "", ""])
+        writer.writerow([frame, "", "", "", "", "", "", "", ""])
         return
     for t in percept.targets:
         dist = "" if t.distance is None or not math.isfinite(t.distance) else f"{t.distance:.3f}"
-        writer.writerow([frame, t.id, t.box.x, t.box.y, t.box.w, t.box.h, dist, f"{t.confidence:.3f}"])
+        writer.writerow([frame, t.id, t.box.x, t.box.y, t.box.w, t.box.h, dist, f"{t.confidence:.3f}",
+                         1 if t.id == percept.followed_id else 0])
+
+
+def is_lost(percept: Percept, threshold: float) -> bool:
+    """No followed target, or one the tracker does not trust this frame (predicted, or below threshold)."""
+    f = percept.followed
+    return f is None or f.predicted or f.confidence < threshold
+
+
+def make_pipeline(cfg: PerceptionConfig, image: np.ndarray, init: Rect | None, hfov_deg: float,
+                  t: float = 0.0) -> "Pipeline":
+    """The pipeline `robot track` runs on a source whose first frame is `image` (started on `init`)."""
+    from vision.pipeline import Pipeline  # imported here so `robot --help` and other commands start fast
+
+    h, w = image.shape[:2]
+    cam = Intrinsics.from_fov(w, h, math.radians(hfov_deg))
+    pipe = Pipeline(cfg, cam)
+    if init is not None:
+        if init.clip(w, h).empty:
+            raise ConfigError(f"--init {init.x},{init.y},{init.w},{init.h} lies outside the {w}x{h} first frame")
+        pipe.start(image, init, t)
+    elif not cfg.target.colours:
+        raise ConfigError("perception.target.colours is empty: configure a colour class "
+                          "(see `robot colours`) or give --init x,y,w,h")
+    return pipe
+
+
+def summary(step_s: list[float], lost: int) -> str:
+    """The closing line: frames, ms per frame (median, p95), frames lost."""
+    if not step_s:
+        return "0 frames"
+    ms = sorted(v * 1e3 for v in step_s)
+    p95 = ms[min(len(ms) - 1, int(math.ceil(0.95 * len(ms))) - 1)]
+    return (f"{len(ms)} frames, {statistics.median(ms):.2f} ms per frame (median), {p95:.2f} ms (p95), "
+            f"{lost} frames lost")
 
 
 def draw(image: np.ndarray, percept: Percept) -> np.ndarray:
@@ -175,10 +219,9 @@ def run(args: argparse.Namespace) -> int:
         fps = 30.0
     out: TextIO = sys.stdout if args.out == "-" else open(args.out, "w", newline="")
     writer_video = None
-    from vision.pipeline import Pipeline  # imported here so `robot --help` and other commands start fast
-
-    pipe: Pipeline | None = None
-    done = 0
+    pipe: "Pipeline | None" = None
+    done = lost = 0
+    steps: list[float] = []
     try:
         rows = csv.writer(out)
         rows.writerow(COLUMNS)
@@ -187,18 +230,11 @@ def run(args: argparse.Namespace) -> int:
                 break
             t = n / fps
             if pipe is None:
-                h, w = image.shape[:2]
-                cam = Intrinsics.from_fov(w, h, math.radians(args.hfov))
-                pipe = Pipeline(cfg, cam)
-                if init is not None:
-                    if init.clip(w, h).empty:
-                        raise ConfigError(f"--init {init.x},{init.y},{init.w},{init.h} lies outside the "
-                                          f"{w}x{h} first frame")
-                    pipe.start(image, init, t)
-                elif not cfg.target.colours:
-                    raise ConfigError("perception.target.colours is empty: configure a colour class "
-                                      "(see `robot colours`) or give --init x,y,w,h")
+                pipe = make_pipeline(cfg, image, init, args.hfov, t)
+            t0 = time.perf_counter()
             percept = pipe.process(image, t, seq=n)
+            steps.append(time.perf_counter() - t0)
+            lost += is_lost(percept, cfg.model.lost)
             write_rows(rows, n, percept)
             done += 1
             if args.annotate:
@@ -215,5 +251,6 @@ def run(args: argparse.Namespace) -> int:
             out.close()
         if writer_video is not None:
             writer_video.release()
+    sys.stderr.write(f"robot track: {summary(steps, lost)}\n")
     log.info("tracked %s frames from %s", done, args.source)
     return 0

@@ -83,21 +83,28 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     hc, wc = h // cell, w // cell
     h, w = hc * cell, wc * cell
     g = np.ascontiguousarray(g[:, :h, :w])
+    grey_cells = g.reshape(n, hc, cell, wc, cell).mean(axis=(2, 4)) - 0.5
     gx = np.zeros_like(g)
     gy = np.zeros_like(g)
     np.subtract(g[:, :, 2:], g[:, :, :-2], out=gx[:, :, 1:-1])
     np.subtract(g[:, 2:, :], g[:, :-2, :], out=gy[:, 1:-1, :])
     mag, ang = cv2.cartToPolar(gx.reshape(-1, w), gy.reshape(-1, w))
+    del gx, gy  # (temporaries freed as soon as done with: a scale batch is 17 patches)
     # unsigned orientation: 2 * ORIENTATIONS signed sectors folded in two; each pixel's magnitude split
-    # linearly between its two nearest bins
-    pos = ang.ravel() * (ORIENTATIONS / np.pi)
+    # linearly between its two nearest bins (all in place)
+    pos = ang.ravel()
+    pos *= ORIENTATIONS / np.pi
     sector = pos.astype(np.int32)
+    pos -= sector  # the fraction towards the next bin
     m = mag.ravel()
-    hi_part = (pos - sector) * m
-    base = _cell_index(n, h, w, cell)
+    pos *= m  # the next bin's share of the magnitude
+    m -= pos  # this bin's
+    idx = _cell_index(n, h, w, cell) + _FOLD[sector]
     size = n * hc * wc * ORIENTATIONS
-    hist = np.bincount(base + _FOLD[sector], m - hi_part, size)
-    hist += np.bincount(base + _FOLD[sector + 1], hi_part, size)
+    hist = np.bincount(idx, m, size)
+    idx = _cell_index(n, h, w, cell) + _FOLD[sector + 1]
+    hist += np.bincount(idx, pos, size)
+    del idx, sector, mag, ang
     hist = hist.astype(np.float32).reshape(n, hc, wc, ORIENTATIONS).transpose(0, 3, 1, 2)
     # block normalisation: each cell by the gradient energy of its 3x3 cell neighbourhood (one filter
     # over the stacked batch: the rows where two samples meet see a little of each other, the same way
@@ -108,5 +115,5 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     np.multiply(hist, 1.0 / np.sqrt(block + _EPS)[:, None], out=out[:, :ORIENTATIONS])
     np.minimum(out[:, :ORIENTATIONS], _CLIP, out=out[:, :ORIENTATIONS])
     out[:, :ORIENTATIONS] *= 0.5 / _CLIP
-    out[:, ORIENTATIONS] = g.reshape(n, hc, cell, wc, cell).mean(axis=(2, 4)) - 0.5
+    out[:, ORIENTATIONS] = grey_cells
     return out

@@ -7,7 +7,9 @@ Bertinetto et al. CVPR 2016; DAT, Possegger et al. CVPR 2015) gives each
 pixel the probability that it belongs to the object rather than to what is
 around it, so colours shared with the background count for little.
 
-Histograms: 32 bins a channel over BGR (32^3 joint bins, as in Staple),
+Histograms: 16 bins a channel over BGR (16^3 joint bins; Staple uses 32,
+which here scored no better on the development sequences and costs 8x the
+memory and blending time),
 updated online at `learning_rate`. Known distractors (regions near the
 target that look like it, found by the tracker) are added to the background
 histogram with `distractor_weight`, pushing their colours down.
@@ -17,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-BINS = 32
-_SHIFT = 3  # 256 / 32
+BINS = 16
+_SHIFT = 4  # 256 / 16
 _EPS = 1e-6
 _PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actually seen
 
@@ -26,7 +28,7 @@ _PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actu
 def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
     """Joint histogram bin of every pixel of a uint8 BGR patch (H, W) int32."""
     p = patch_bgr.astype(np.int32) >> _SHIFT
-    return (p[..., 0] << 10) | (p[..., 1] << 5) | p[..., 2]
+    return (p[..., 0] << (2 * (8 - _SHIFT))) | (p[..., 1] << (8 - _SHIFT)) | p[..., 2]
 
 
 def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -83,7 +85,7 @@ class ColourModel:
         return float(np.sqrt(h * self.fg).sum())
 
     def frame_share(self, image_bgr: np.ndarray, exclude: tuple[int, int, int, int], threshold: float = 0.5,
-                    step: int = 4) -> float:
+                    step: int = 8) -> float:
         """Share of the frame outside `exclude` (x, y, w, h) whose pixels the model calls object.
 
         Measured on every `step`-th pixel; a large share means the model will

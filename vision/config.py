@@ -141,13 +141,19 @@ class ModelConfig:
     merge: float = spec(0.3, ge=0.0, le=1.0, doc="weight of the colour response in the merged one (Staple: 0.3)")
     lam: float = spec(1e-3, gt=0.0, doc="correlation filter regulariser (Staple: 1e-3)")
     sigma: float = spec(1.0 / 16.0, gt=0.0, le=1.0, doc="Gaussian label width over the target size (Staple: 1/16)")
+    colour_centre: float = spec(0.0, ge=0.0, le=1.0, doc="share of the step to the colour mass centre inside the "
+                                "box taken after the merged peak (a mean-shift step)")
     inner_padding: float = spec(0.2, ge=0.0, le=0.45, doc="object histogram from the box shrunk by this "
                                 "fraction of its mean side (Staple: 0.2)")
     scales: int = spec(17, ge=1, le=65, doc="scale filter samples (1: fixed scale)")
     scale_step: float = spec(1.03, gt=1.0, le=1.2, doc="ratio between neighbouring scale samples")
     scale_rate: float = spec(0.025, gt=0.0, le=1.0, doc="scale filter learning rate (DSST: 0.025)")
     scale_every: int = spec(2, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
-    psr_full: float = spec(12.0, gt=0.0, doc="PSR that counts as full confidence")
+    psr_full: float = spec(20.0, gt=0.0, doc="the usual PSR level is capped here (MOSSE: 20-60 when tracking)")
+    psr_fall: float = spec(0.6, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
+                           "target still counts as fully seen")
+    confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
+                                  "the confident frames")
     lost: float = spec(0.3, ge=0.0, le=1.0, doc="confidence below which the target is lost (calibrated on the "
                        "development sequences, see docs/readme/vision-tracking.md)")
     relock: float = spec(0.45, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")

@@ -35,6 +35,7 @@ so two pipelines (two cameras) run side by side.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -51,6 +52,7 @@ from vision.kalman import KalmanTrack, assign, cost_matrix
 from vision.mosse import MosseTrack
 from vision.motion import EgoEstimate, EgoMotion, MotionDetector, MotionResult, is_moving
 from vision.predictive import PredictiveTracker, Track
+from vision.target_model import ModelStep, TargetModel
 from vision.types import CameraModel, Detection, Percept, Rect, TargetEstimate
 from vision.window import camera_shift, merge_windows, touches_inner_edge, union
 
@@ -62,6 +64,7 @@ _MERGE_AREA = 1.15  # a blob this much bigger than a track's own area, holding a
 _SWALLOWED = 1.6
 _MIN_HITS_TO_COAST = 3  # a track born on a fragment takes up the whole blob instead of coasting
 _PEAK_MEMORY = 1.0  # s over which a track's peak area is forgotten while it is seen
+_WHOLE = 0.7  # a lost target's blob this share of its remembered area is the whole target again
 _GROW_ROUNDS = 3  # re-measurements of a blob cut by its window (each grows the window about 3x)
 
 
@@ -88,6 +91,12 @@ class Pipeline:
         self._motion = MotionDetector(m) if config.target.moving == "moving" else None
         self.last_ego: EgoEstimate | None = None
         self._ego_coasts: dict[int, int] = {}  # per track: ego-motion frames coasted in a row
+        # The followed target's appearance model (issue 11) and the id of the track it carries.
+        self.model: TargetModel | None = None
+        self._model_id: int | None = None
+        self._model_step: ModelStep | None = None
+        self._fill = 1.0  # the followed target's blob area over its model box area, when last both were seen
+        self.colour_share: float | None = None  # share of the rest of the frame the new model's colours match
 
     # -- set-up --------------------------------------------------------------------------
     def start(self, image_bgr: np.ndarray, box: Rect, timestamp: float) -> int:
@@ -95,15 +104,43 @@ class Pipeline:
 
         With no colour configured, the colour class is learnt from the box first.
         """
-        if isinstance(self.detector, TargetDetector) and not self.detector.colours:
+        model = self.cfg.model.enabled
+        if not model and isinstance(self.detector, TargetDetector) and not self.detector.colours:
             colour = learn_target_colour(image_bgr, box)
             self.detector = TargetDetector(self.cfg.target, self.cfg.filters, [colour], coarse=self.cfg.acquire_coarse)
         dets = self.detector.detect(image_bgr, box.expand(0.1))
-        det = max(dets, key=lambda d: d.area) if dets else Detection(box=box, centroid=box.centre, area=float(box.area))
+        if model:
+            h, w = image_bgr.shape[:2]
+            box = box.clip(w, h)
+            det = Detection(box=box, centroid=box.centre, area=float(box.area))
+        else:
+            det = max(dets, key=lambda d: d.area) if dets else Detection(box=box, centroid=box.centre, area=float(box.area))
         tr = self._new_track(det, timestamp, image_bgr)
         tr.born = timestamp - self.cfg.attention.persistence  # given by the user: trusted at once
         self.attention.followed = tr.id
+        if model:
+            self._attach_model(tr, image_bgr, box)
         return tr.id
+
+    def _attach_model(self, tr: Track, image_bgr: np.ndarray, box: Rect) -> None:
+        """Learn the appearance model of the newly followed target from its box and surroundings.
+
+        Warns when its colours still match much of the rest of the frame
+        (then the correlation filter carries the target nearly alone).
+        """
+        self.model = TargetModel(self.cfg.model, image_bgr, box)
+        self._model_id = tr.id
+        self._model_step = None
+        share = self.model.colour.frame_share(image_bgr, (box.x, box.y, box.w, box.h))
+        self.colour_share = share
+        if share > self.cfg.model.warn_share:
+            log.warning("target %s: its colour model matches %.0f %% of the rest of the frame (more than %.0f %%); "
+                        "tracking leans on its shape and texture", tr.id, 100 * share, 100 * self.cfg.model.warn_share)
+
+    def _drop_model(self) -> None:
+        self.model = None
+        self._model_id = None
+        self._model_step = None
 
     def reset(self) -> None:
         """Forget every tracker (e.g. after the camera was moved by hand)."""
@@ -113,6 +150,7 @@ class Pipeline:
         self._ego_coasts.clear()
         self.attention.followed = None
         self.attention.last_position = None
+        self._drop_model()
         if self._ego is not None:
             self._ego.reset()
         if self._motion is not None:
@@ -150,10 +188,14 @@ class Pipeline:
         if est is not None and est.shift is not None:
             for tr in self.tracks:  # measured: covers a body turn, and the pan/tilt change too
                 tr.shift(*est.shift)
+            if self.model is not None:
+                self.model.shift(*est.shift)
         elif self._pan is not None and (pan != self._pan or tilt != self._tilt):
             dx, dy = camera_shift(pan - self._pan, tilt - self._tilt, self.camera)
             for tr in self.tracks:
                 tr.shift(dx, dy)
+            if self.model is not None:
+                self.model.shift(dx, dy)
         self._pan, self._tilt = pan, tilt
         for tr in self.tracks:
             tr.predict(t)
@@ -163,27 +205,55 @@ class Pipeline:
         t1 = time.perf_counter()
         times["ego"] = t1 - t0
         skip = camera_moving and self.cfg.drop_moving_frames
-        # 2. detect
+        # 2. the followed target's model, then colour blobs for the other tracks (capped at max_targets)
+        mtr = self._model_track()
+        self._model_step = None
+        step_model = mtr is not None and not skip and not unusable
+        searching = step_model and self.model is not None and self.model.lost
+        if step_model and not searching:
+            assert self.model is not None
+            self._model_step = self.model.step(image_bgr)
+        sure = self._model_step is not None and not self._model_step.lost
+        others = [tr for tr in self.tracks if tr is not mtr]
         dets: list[Detection] = []
         full = False
         if not skip:
             self._set_split_area()
-            windows = [tr.window() for tr in self.tracks]
-            full = not self.tracks or self._frame % self.cfg.acquire_every == 0 or any(w is None for w in windows)
+            # the model's track is searched by the model while it steps, like any other track otherwise
+            searched = others if self._model_step is not None else self.tracks
+            windows = [tr.window() for tr in searched]
+            full = (not searched and self._model_step is None) or self._frame % self.cfg.acquire_every == 0 \
+                or any(w is None for w in windows)
             if full:
                 dets = self.detector.detect(image_bgr, None)
             else:
                 dets = self._detect_windows(image_bgr, [w for w in windows if w is not None])
             if motion is not None:
                 dets = self._moving_only(dets, motion)
+        colours = isinstance(self.detector, TargetDetector) and bool(self.detector.colours)
+        if searching and not colours:
+            # no colour class to find it by: the model searches (its last place, where the track predicts
+            # it, then its own widening pattern)
+            assert mtr is not None and self.model is not None
+            self._model_step = self.model.step(image_bgr, [mtr.centroid])
+        # (with colour classes a lost target's track is found again like any other, by its blobs, and
+        # its model is learnt afresh there)
         t2 = time.perf_counter()
         times["detect"] = t2 - t1
         # 3. track
+        if mtr is not None and self._model_step is not None:
+            dets = self._follow_model(mtr, self._model_step, dets, image_bgr, t)
         if not skip and unusable and self.tracks:
             self._coast_ego(dets, t, image_bgr)
         elif not skip:
             self._ego_coasts.clear()
-            self._associate(dets, t, image_bgr, full)
+            self._associate(dets, t, image_bgr, full, exclude=mtr if self._model_step is not None else None)
+            # its model is learnt again once the blob is the whole target again (not a sliver of it)
+            if mtr is not None and self._model_step is None and mtr.seen_now and mtr.last_seen == t \
+                    and not mtr.search.occluded_frames and not mtr.expired \
+                    and mtr.detection.area >= _WHOLE * self._reference_area(mtr):
+                h, w = image_bgr.shape[:2]
+                self._attach_model(mtr, image_bgr, mtr.box.clip(w, h))
         self.tracks = [tr for tr in self.tracks if not tr.expired]
         if len(self._ranges) > len(self.tracks) or len(self._peaks) > len(self.tracks):
             alive = {tr.id for tr in self.tracks}
@@ -191,8 +261,13 @@ class Pipeline:
             self._peaks = {k: v for k, v in self._peaks.items() if k in alive}
         t3 = time.perf_counter()
         times["track"] = t3 - t2
-        # 4. attention
+        # 4. attention; a newly followed target gets its own model
         followed = self.attention.choose(self.tracks, t)
+        if self.cfg.model.enabled and followed is not None and followed != self._model_id:
+            tr = next(tr for tr in self.tracks if tr.id == followed)
+            if tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames:
+                h, w = image_bgr.shape[:2]
+                self._attach_model(tr, image_bgr, tr.box.clip(w, h))
         t4 = time.perf_counter()
         times["attend"] = t4 - t3
         # 5. estimates
@@ -287,8 +362,61 @@ class Pipeline:
                 found.append(d)
         return found
 
-    def _associate(self, dets: list[Detection], t: float, image_bgr: np.ndarray, full: bool) -> None:
-        tracks = self.tracks
+    def _model_track(self) -> Track | None:
+        """The track the model carries; the model is dropped when its track has gone."""
+        if self.model is None:
+            return None
+        tr = next((tr for tr in self.tracks if tr.id == self._model_id), None)
+        if tr is None:
+            self._drop_model()
+        return tr
+
+    def _follow_model(self, tr: Track, st: ModelStep, dets: list[Detection], image_bgr: np.ndarray,
+                      t: float) -> list[Detection]:
+        """Move the followed track to the model's box (or coast it while the model searches).
+
+        A colour blob that agrees with the model's box (overlapping it by half
+        or more) gives the target's pixel area for the distance model; the box
+        stays the model's. Returns the detections left for the other tracks:
+        none that lie on the followed target.
+        """
+        cfg = self.cfg.model
+        if st.lost:
+            # Searching: the track coasts, reported as predicted; it is given up only with the model.
+            tr.seen_now = False
+            tr.box = st.box
+            if self.model is not None and self.model.lost_frames > cfg.give_up:
+                self._drop_model()
+                tr.search.misses = tr.search.max_misses + 1
+            return [d for d in dets if not _inside(d.centroid, st.box)] if dets else dets
+        blob = None
+        if isinstance(self.detector, TargetDetector) and self.detector.colours:
+            h, w = image_bgr.shape[:2]
+            found = self.detector.detect(image_bgr, st.box.expand(1.0).clip(w, h))
+            blob = max((d for d in found if d.box.iou(st.box) >= 0.5), key=lambda d: d.box.iou(st.box), default=None)
+            covered = any(_overlap(d.box, st.box) >= 0.5 * st.box.area for d in found)
+            if not covered and self.model is not None:
+                # the configured colour is not on the model's box (hidden, or the model slid off it): lost
+                self._model_step = self.model.declare_lost()
+                return self._follow_model(tr, self._model_step, dets, image_bgr, t)
+        if blob is not None:
+            # The blob is the target itself (not merged: it agrees with the model's box), and its centroid
+            # is finer than the correlation peak: the model moves there, its box keeps the model's size.
+            self._fill = blob.area / max(1.0, float(st.box.area))
+            assert self.model is not None
+            self.model.centre = blob.centroid
+            st = self._model_step = dataclasses.replace(st, centre=blob.centroid, box=self.model.box)
+        area = blob.area if blob is not None else self._fill * st.box.area
+        det = Detection(box=st.box, centroid=st.centre, area=float(area), label=tr.label,
+                        fill=self._fill, aspect=st.box.w / max(1, st.box.h), score=st.confidence)
+        tr.update(det, t)
+        self._note_size(tr, det, t)
+        tr.box = st.box
+        return [d for d in dets if not _inside(d.centroid, st.box)]
+
+    def _associate(self, dets: list[Detection], t: float, image_bgr: np.ndarray, full: bool,
+                   exclude: Track | None = None) -> None:
+        tracks = [tr for tr in self.tracks if tr is not exclude]
         pairs = assign(cost_matrix(tracks, dets)) if tracks and dets else []
         claimed = {j for _, j in pairs}
         matched = {i for i, _ in pairs}
@@ -352,6 +480,9 @@ class Pipeline:
         return max(tr.area, tr.detection.area, peak[0] if peak else 0.0)
 
     def _estimate(self, tr: Track, t: float, depth: np.ndarray | None) -> TargetEstimate:
+        st = self._model_step if tr.id == self._model_id else None
+        if st is not None:
+            return self._estimate_model(tr, st, t, depth)
         x, y = tr.centroid
         # Relative to the robot's forward axis: the head's pan/tilt at capture plus the in-image angle.
         bearing, elevation = bearing_elevation(x, y, self.camera, self._pan or 0.0, self._tilt or 0.0)
@@ -366,6 +497,17 @@ class Pipeline:
                               bearing=bearing, elevation=elevation, distance=self._ranges[tr.id],
                               confidence=max(0.0, min(1.0, conf)), age=tr.age(t), label=tr.label,
                               predicted=not seen)
+
+    def _estimate_model(self, tr: Track, st: ModelStep, t: float, depth: np.ndarray | None) -> TargetEstimate:
+        """The followed target as its model sees it: the model's box and centre and its confidence."""
+        x, y = st.centre
+        bearing, elevation = bearing_elevation(x, y, self.camera, self._pan or 0.0, self._tilt or 0.0)
+        if not st.lost or tr.id not in self._ranges:
+            self._ranges[tr.id] = self._distance(tr, depth)
+        return TargetEstimate(id=tr.id, box=st.box, centroid=(x, y), area=float(tr.detection.area),
+                              bearing=bearing, elevation=elevation, distance=self._ranges[tr.id],
+                              confidence=max(0.0, min(1.0, st.confidence)), age=tr.age(t), label=tr.label,
+                              predicted=st.lost)
 
     def _distance(self, tr: Track, depth: np.ndarray | None) -> float | None:
         dc = self.cfg.distance
@@ -404,6 +546,11 @@ def _coast(tr: Track, host: Detection, t: float) -> None:
     tr.seen_now = _inside(tr.centroid, host.box)
     if tr.seen_now:
         tr.last_seen = t
+
+
+def _overlap(a: Rect, b: Rect) -> int:
+    """Pixels two boxes share."""
+    return max(0, min(a.x + a.w, b.x + b.w) - max(a.x, b.x)) * max(0, min(a.y + a.h, b.y + b.h) - max(a.y, b.y))
 
 
 def _inside(p: tuple[float, float], box: Rect) -> bool:

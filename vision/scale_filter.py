@@ -24,7 +24,7 @@ class ScaleFilter:
     """Scale estimation for one target; `size` is the target's size (px) at the current scale."""
 
     def __init__(self, base_size: tuple[float, float], scales: int = 17, step: float = 1.03,
-                 max_area: float = 512.0, lam: float = 1e-2, rate: float = 0.025) -> None:
+                 max_area: float = 256.0, lam: float = 1e-2, rate: float = 0.025) -> None:
         self.n = scales
         self.factors = step ** (np.arange(scales) - (scales - 1) / 2.0)
         w, h = base_size

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterator
+import dataclasses
+from typing import Iterator, Sequence
 
 import cv2
 import numpy as np
@@ -41,6 +42,9 @@ from vision.colour_model import ColourModel
 from vision.config import ModelConfig
 from vision.scale_filter import ScaleFilter
 from vision.types import Rect
+
+_MAX_CANDIDATES = 8  # outside windows verified per frame while lost
+_FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,8 @@ class TargetModel:
             raise ValueError(f"target model: expected a BGR image (h, w, 3), got {image.shape}")
         H, W = image.shape[:2]
         box = box.clip(W, H)
+        self._psr_avg = cfg.psr_full
+        self._colour_avg = 1.0
         if box.empty:
             raise ValueError("target model: the box lies outside the image")
         self.cfg = cfg
@@ -83,6 +89,11 @@ class TargetModel:
         ix = np.arange(wc) - wc // 2
         y = np.exp(-0.5 * (iy[:, None] ** 2 + ix[None, :] ** 2) / (sig * sig))
         self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1)))
+        tw, th = self.tsize
+        gx = (tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)
+        gy = (th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)
+        self._col_x = np.ascontiguousarray(np.broadcast_to(gx[None, :], (hc, wc)), dtype=np.float32)
+        self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
         self._fy = np.fft.fftfreq(hc)[:, None]
         self._fx = np.fft.rfftfreq(wc)[None, :]
         self._num: np.ndarray | None = None
@@ -98,6 +109,9 @@ class TargetModel:
         self._distractors: list[tuple[int, int]] = []
         self.last = ModelStep(self.box, self.centre, 1.0, math.inf, 1.0, False)
         self._learn(image, rate=1.0)
+        # the first tracked frame's scores set the levels the confidence is measured against (the
+        # learning frame's own would be a perfect match)
+        self._levels_set = False
 
     def shift(self, dx: float, dy: float) -> None:
         """The camera turned: the target moved by (dx, dy) px in the image."""
@@ -198,12 +212,32 @@ class TargetModel:
         ow, oh = self._obj
         box = cv2.boxFilter(lik, -1, (min(ow, lik.shape[1]), min(oh, lik.shape[0])), normalize=True,
                             borderType=cv2.BORDER_CONSTANT)
+        # sampled (bilinear) exactly where each cell of the CF response puts the target's centre
+        col = cv2.remap(box, self._col_x, self._col_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+        self._lik = lik
+        return cf, col, _psr(cf)
+
+    def _colour_centre(self, dx: float, dy: float) -> tuple[float, float]:
+        """One mean-shift step on the object likelihood inside the box at offset (dx, dy) cells: the
+        offset (cells) of the box's colour mass centre. A correlation filter lags a target moving over a
+        still background (the background in its window matches where it was); the colour mass does not."""
+        lik = self._lik
         tw, th = self.tsize
         c = self.cfg.cell
-        iy = np.clip(np.round((th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)).astype(int), 0, th - 1)
-        ix = np.clip(np.round((tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)).astype(int), 0, tw - 1)
-        col = box[np.ix_(iy, ix)]
-        return cf, col, _psr(cf)
+        ow, oh = self._obj
+        cx, cy = (tw - 1) / 2.0 + dx * c, (th - 1) / 2.0 + dy * c
+        x0, y0 = int(round(cx - (ow - 1) / 2.0)), int(round(cy - (oh - 1) / 2.0))
+        xa, ya, xb, yb = max(0, x0), max(0, y0), min(tw, x0 + ow), min(th, y0 + oh)
+        if xb - xa < 2 or yb - ya < 2:
+            return 0.0, 0.0
+        w = lik[ya:yb, xa:xb] - 0.5
+        np.maximum(w, 0.0, out=w)
+        total = float(w.sum())
+        if total < 0.05 * ow * oh:
+            return 0.0, 0.0
+        mx = float((w.sum(axis=0) * np.arange(xa, xb)).sum()) / total - cx
+        my = float((w.sum(axis=1) * np.arange(ya, yb)).sum()) / total - cy
+        return mx / c, my / c
 
     def _evaluate(self, image: np.ndarray, centre: tuple[float, float]) -> "_Found":
         """Locate the target in the window at `centre`."""
@@ -215,24 +249,77 @@ class TargetModel:
         merged = (1.0 - m) * cf + m * col
         py, px = np.unravel_index(int(np.argmax(merged)), merged.shape)
         wc, hc = self.cells
-        dx = px - wc // 2 + _subpixel(merged, py, px, 1)
-        dy = py - hc // 2 + _subpixel(merged, py, px, 0)
+        fy, fx = self._refine(cf, col, py, px)
+        dx = px - wc // 2 + fx
+        dy = py - hc // 2 + fy
+        if self.cfg.colour_centre > 0:
+            mx, my = self._colour_centre(dx, dy)
+            dx += self.cfg.colour_centre * mx
+            dy += self.cfg.colour_centre * my
         step = self.cfg.cell * self.scale / self.k
         new = (centre[0] + dx * step, centre[1] + dy * step)
         colour = float(col[py, px])
-        conf = min(1.0, psr / self.cfg.psr_full) * min(1.0, 2.0 * colour) if math.isfinite(psr) else 0.0
+        conf = self._confidence(psr, colour)
         return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col)
 
+    def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int) -> tuple[float, float]:
+        """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
+        map) and the colour response bilinearly, merged, on a grid of 1/8 cell round the cell peak."""
+        hc, wc = cf.shape
+        spec = np.fft.fft2(cf)
+        ey = np.exp(2j * np.pi * np.outer(py + _FINE, np.fft.fftfreq(hc)))
+        ex = np.exp(2j * np.pi * np.outer(px + _FINE, np.fft.fftfreq(wc)))
+        rows = (ey[:, :, None] * spec[None]).sum(axis=1)  # (fine y, wc)
+        fine_cf = np.real((rows[:, None, :] * ex[None, :, :]).sum(axis=2)) / (hc * wc)
+        gx = np.broadcast_to((px + _FINE)[None, :], (_FINE.size, _FINE.size)).astype(np.float32)
+        gy = np.broadcast_to((py + _FINE)[:, None], (_FINE.size, _FINE.size)).astype(np.float32)
+        fine_col = cv2.remap(col, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        m = self.cfg.merge
+        fine = (1.0 - m) * fine_cf + m * fine_col
+        j, i = np.unravel_index(int(np.argmax(fine)), fine.shape)
+        return float(_FINE[j]), float(_FINE[i])
+
+    def _confidence(self, psr: float, colour: float) -> float:
+        """0..1: the PSR and the colour score against their own averages over the confident frames.
+
+        Relative, because a HOG filter's PSR on a sharp textured target and on
+        a blurred plain one differ threefold while both are right; what says
+        "not the target" is a fall from the target's usual level (an occluder
+        or a look-alike scores well below it on one or both). The PSR level is
+        capped at `psr_full`: a still, noise-free scene scores 100 and more, and
+        a target that then moves must not count as lost at a PSR of 15.
+        """
+        if not math.isfinite(psr):
+            return 0.0
+        if not self._levels_set:
+            self._psr_avg, self._colour_avg = psr, max(colour, 1e-3)
+            self._levels_set = True
+        ref = min(self._psr_avg, self.cfg.psr_full)
+        q_psr = min(1.0, psr / max(ref * self.cfg.psr_fall, 1e-6))
+        q_col = min(1.0, colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
+        return q_psr * q_col
+
+    def _note_confident(self, psr: float, colour: float) -> None:
+        r = self.cfg.confidence_rate
+        if math.isfinite(psr):
+            self._psr_avg = psr if self._psr_avg is None else (1.0 - r) * self._psr_avg + r * psr
+        self._colour_avg = colour if self._colour_avg is None else (1.0 - r) * self._colour_avg + r * colour
+
     # -- the frame -----------------------------------------------------------------------
-    def step(self, image: np.ndarray) -> ModelStep:
-        """Track one frame: locate, re-scale, learn when confident; search for the target while lost."""
+    def step(self, image: np.ndarray, candidates: Sequence[tuple[float, float]] = ()) -> ModelStep:
+        """Track one frame: locate, re-scale, learn when confident; search for the target while lost.
+
+        `candidates` (while lost): centres to verify first, best first (the
+        pipeline's colour blobs, nearest the predicted position first).
+        """
         H, W = image.shape[:2]
         self.frame_size = (W, H)
         if self.lost:
-            return self._search(image)
+            return self._search(image, candidates)
         f = self._evaluate(image, self.centre)
         self.centre = self._clamp(f.centre)
         if f.confidence >= self.cfg.lost:
+            self._note_confident(f.psr, f.colour)
             shift = self._rescale(image)
             self._note_distractors(f.colour_map)
             self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift)
@@ -280,6 +367,14 @@ class TargetModel:
         W, H = self.frame_size
         return min(max(p[0], 0.0), W - 1.0), min(max(p[1], 0.0), H - 1.0)
 
+    def declare_lost(self) -> ModelStep:
+        """Another cue (a configured colour class finding nothing on the box) says the target is not here."""
+        if not self.lost:
+            self._lose()
+        self.last = dataclasses.replace(self.last, confidence=min(self.last.confidence, self.cfg.lost * 0.999),
+                                        lost=True)
+        return self.last
+
     def _lose(self) -> None:
         self.lost = True
         self.lost_frames = 1
@@ -305,18 +400,22 @@ class TargetModel:
                 for x in np.arange(sw / 2.0, W + sw / 2.0, sw):
                     yield float(min(x, W - 1)), float(min(y, H - 1))
 
-    def _search(self, image: np.ndarray) -> ModelStep:
-        """While lost: the last position and then `redetect_windows` - 1 more windows; verify, then re-lock."""
+    def _search(self, image: np.ndarray, candidates: Sequence[tuple[float, float]] = ()) -> ModelStep:
+        """While lost: the last (or tentative) position, the given candidates, then the search pattern's
+        next windows up to `redetect_windows`; the first that passes `relock` (else the best) is verified
+        on the next frame before the model re-locks on it."""
         self.lost_frames += 1
         cfg = self.cfg
-        starts = [self._tentative or self.centre]
+        starts = [self._tentative or self.centre] + list(candidates)[:_MAX_CANDIDATES]
         assert self._candidates is not None
-        starts += [next(self._candidates) for _ in range(cfg.redetect_windows - 1)]
+        starts += [next(self._candidates) for _ in range(max(0, cfg.redetect_windows - len(starts)))]
         best = None
         for c in starts:
             f = self._evaluate(image, c)
             if best is None or f.confidence > best[1]:
                 best = (self._clamp(f.centre), f.confidence, f.psr, f.colour)
+            if f.confidence >= cfg.relock:
+                break
         assert best is not None
         new, conf, psr, colour = best
         if conf >= cfg.relock:
@@ -364,19 +463,24 @@ class _Found:
     colour_map: np.ndarray
 
 
+_PSR_CAP = 100.0  # a response with no sidelobe to speak of (an unchanged synthetic frame) scores this
+
+
 def _psr(resp: np.ndarray, exclude: int = 2) -> float:
     """Peak-to-sidelobe ratio: peak minus the sidelobe mean, over its std, a (2e+1)^2 peak window excluded."""
-    py, px = np.unravel_index(int(np.argmax(resp)), resp.shape)
-    peak = float(resp[py, px])
-    win = resp[max(0, py - exclude):py + exclude + 1, max(0, px - exclude):px + exclude + 1]
-    n = resp.size - win.size
+    r = resp.astype(np.float64)
+    py, px = np.unravel_index(int(np.argmax(r)), r.shape)
+    peak = float(r[py, px])
+    win = r[max(0, py - exclude):py + exclude + 1, max(0, px - exclude):px + exclude + 1]
+    n = r.size - win.size
     if n < 2:
-        return math.inf
-    s = float(resp.sum()) - float(win.sum())
-    s2 = float(np.vdot(resp, resp)) - float(np.vdot(win, win))
-    mean = s / n
-    sd = math.sqrt(max(0.0, s2 / n - mean * mean))
-    return (peak - mean) / sd if sd > 1e-9 else math.inf
+        return _PSR_CAP
+    mean = (float(r.sum()) - float(win.sum())) / n
+    d = r - mean
+    dw = win - mean
+    var = (float(np.vdot(d, d)) - float(np.vdot(dw, dw))) / n
+    sd = math.sqrt(max(0.0, var))
+    return min(_PSR_CAP, (peak - mean) / sd) if sd > 1e-12 else _PSR_CAP
 
 
 def _subpixel(resp: np.ndarray, py: int, px: int, axis: int) -> float:

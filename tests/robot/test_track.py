@@ -55,7 +55,7 @@ def test_folder_to_csv_with_a_configured_colour(tmp_path):
     out = tmp_path / "out.csv"
     assert track.run(parse(str(folder), "--out", str(out), "--perception", str(tmp_path / "p.yaml"))) == 0
     rows = read_csv(out)
-    assert rows[0] == ["frame", "id", "x", "y", "w", "h", "distance", "confidence"]
+    assert rows[0] == ["frame", "id", "x", "y", "w", "h", "distance", "confidence", "followed"]
     body = rows[1:]
     assert [int(r[0]) for r in body] == list(range(12))  # one row per frame, in numeric order
     for r, truth in zip(body, truths):
@@ -84,7 +84,7 @@ def test_empty_frames_get_a_row_with_only_the_frame_number(tmp_path):
     (tmp_path / "p.yaml").write_text(PERCEPTION)
     out = tmp_path / "out.csv"
     track.run(parse(str(folder), "--out", str(out), "--perception", str(tmp_path / "p.yaml")))
-    assert read_csv(out)[1:] == [[str(i), "", "", "", "", "", "", ""] for i in range(3)]
+    assert read_csv(out)[1:] == [[str(i), "", "", "", "", "", "", "", ""] for i in range(3)]
 
 
 def test_video_file_and_annotated_output(tmp_path):

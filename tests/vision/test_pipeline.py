@@ -8,7 +8,7 @@ import pytest
 
 from bench.sequences import Ball, Occluder, Scene
 from tests.vision.conftest import config, orange_class
-from vision.config import AttentionConfig, PerceptionConfig, TargetConfig
+from vision.config import AttentionConfig, ModelConfig, PerceptionConfig, TargetConfig
 from vision.motion import MotionConfig
 from vision.pipeline import Pipeline
 from vision.window import merge_windows
@@ -86,10 +86,11 @@ def test_camera_pan_shifts_the_predictions(tracker, deg):
 def test_without_the_pan_the_windows_lose_the_target():
     # The 6 degree turn not reported: proves the test above depends on the shift. (At 4 degrees the
     # ball is still cut by its stale window, and a cut blob is measured again in a grown window.)
-    # The ego-motion test would measure the shift itself (the test below): off here.
+    # The ego-motion test would measure the shift itself (the test below): off here. So is the followed
+    # target's appearance model, whose own search finds a 29 px jump: this is about the colour windows.
     sc = Scene(320, 240, balls=[Ball(-0.3, 0, 2.0)], pan_rate=math.radians(6) * 30)
     p = Pipeline(config(acquire_every=1000, attention=AttentionConfig(persistence=0.0),
-                        motion=MotionConfig(enabled=False)), sc.intrinsics)
+                        motion=MotionConfig(enabled=False), model=ModelConfig(enabled=False)), sc.intrinsics)
     predicted = []
     for i in range(5):
         img, _, _ = sc.frame(i)
@@ -108,10 +109,11 @@ def test_frames_taken_while_moving_are_flagged_and_can_be_dropped():
 
 
 def test_init_box_learns_the_colour_and_tracks_without_configured_colours():
+    # The appearance model off: --init learns a threshold colour class, and blobs of it carry the target.
     sc = Scene(320, 240, balls=[Ball(-0.5, 0, 2.0, vx=0.3), Ball(0.5, 0, 2.0, colour=(200, 60, 30))])
     img, truth, _ = sc.frame(0)
     (u, v), r = truth[0].centre, truth[0].radius
-    p = Pipeline(PerceptionConfig(target=TargetConfig()), sc.intrinsics)
+    p = Pipeline(PerceptionConfig(target=TargetConfig(), model=ModelConfig(enabled=False)), sc.intrinsics)
     tid = p.start(img, Rect(int(u - r), int(v - r), int(2 * r + 1), int(2 * r + 1)), 0.0)
     for per, tr in run(p, sc, 15, start=1):
         assert per.followed_id == tid
@@ -119,11 +121,30 @@ def test_init_box_learns_the_colour_and_tracks_without_configured_colours():
         assert len(per.targets) == 1  # the blue ball is not the learnt colour
 
 
+def test_init_box_starts_the_appearance_model_which_carries_the_target_alone():
+    # The default: the model learnt from the box and its ring carries the target; no colour class is
+    # learnt, so nothing else in the frame becomes a track. The correlation peak lags a ball moving over
+    # a still background a little: within an eighth of its 28 px diameter.
+    sc = Scene(320, 240, balls=[Ball(-0.5, 0, 2.0, vx=0.3), Ball(0.5, 0, 2.0, colour=(200, 60, 30))])
+    img, truth, _ = sc.frame(0)
+    (u, v), r = truth[0].centre, truth[0].radius
+    p = Pipeline(PerceptionConfig(target=TargetConfig()), sc.intrinsics)
+    tid = p.start(img, Rect(int(u - r), int(v - r), int(2 * r + 1), int(2 * r + 1)), 0.0)
+    assert p.model is not None and p.colour_share is not None and p.colour_share < 0.05
+    for per, tr in run(p, sc, 30, start=1):
+        assert per.followed_id == tid and not per.followed.predicted
+        assert math.dist(per.followed.centroid, tr[0].centre) < 3.5
+        b = per.followed.box
+        assert abs(b.w - 2 * r) <= 4 and abs(b.h - 2 * r) <= 4  # the model's scale, not a blob's
+        assert len(per.targets) == 1
+
+
 def test_tracked_steps_allocate_no_full_frame_buffers():
     sc = Scene(640, 480, balls=[Ball(-0.3, 0, 2.0, vx=0.2)])
     frames = [sc.frame(i)[0] for i in range(12)]
     for tracker in ("kalman", "mosse", "predictive"):
-        p = Pipeline(config(tracker=tracker, acquire_every=1000), sc.intrinsics)
+        # (the colour-blob trackers; the appearance model's own bound is the test below)
+        p = Pipeline(config(tracker=tracker, acquire_every=1000, model=ModelConfig(enabled=False)), sc.intrinsics)
         for i in range(4):
             p.process(frames[i], i / 30)
         tracemalloc.start()
@@ -135,6 +156,36 @@ def test_tracked_steps_allocate_no_full_frame_buffers():
         assert per.followed is not None and not per.followed.predicted
         # Any full-frame buffer (a grey image, a mask) is at least 307200 B; windows and patches are far less.
         assert peak - base < 640 * 480, (tracker, peak - base)
+
+
+def _model_step_peak(width: int, height: int) -> tuple[int, float]:
+    """Peak traced bytes over tracked steps with the appearance model, and the median step time (s)."""
+    fx = 160 / math.tan(math.radians(30))  # a 60 degree lens at 320 px: the ball has the same pixel size
+    sc = Scene(width, height, balls=[Ball(-0.1, 0, 2.0, vx=0.2)], hfov=2 * math.atan(width / 2 / fx))
+    frames = [sc.frame(i)[0] for i in range(14)]
+    _, truth, _ = sc.frame(0)
+    (u, v), r = truth[0].centre, truth[0].radius
+    p = Pipeline(PerceptionConfig(target=TargetConfig()), sc.intrinsics)
+    p.start(frames[0], Rect(int(u - r), int(v - r), int(2 * r + 1), int(2 * r + 1)), 0.0)
+    for i in range(1, 6):
+        p.process(frames[i], i / 30)
+    tracemalloc.start()
+    base, _ = tracemalloc.get_traced_memory()
+    for i in range(6, 14):
+        per = p.process(frames[i], i / 30)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert per.followed is not None and not per.followed.predicted
+    return peak - base, float(np.median([per.stage_times["total"]]))
+
+
+def test_the_model_step_costs_the_same_memory_at_any_image_size():
+    # The same ball, the same size in pixels (the field of view widens with the image), in a 320x240 and
+    # a 1280x960 frame: the model works on a fixed-size window, so its step allocates the same.
+    small, _ = _model_step_peak(320, 240)
+    big, _ = _model_step_peak(1280, 960)
+    assert big < 1.25 * small + 16384, (small, big)
+    assert big < 1280 * 960  # far below one grey full frame
 
 
 def test_bad_image_is_named():
