@@ -13,6 +13,8 @@ from drivers.errors import ConfigError, RobotError
 def colours(args: argparse.Namespace) -> int:
     from vision.acquire import learn_target_colour
     from vision.colour_learn import colour_class_yaml
+    from vision.colour_model import learn_from_box
+    from vision.config import PerceptionConfig
 
     image = cv2.imread(args.image, cv2.IMREAD_COLOR)
     if image is None:
@@ -30,4 +32,13 @@ def colours(args: argparse.Namespace) -> int:
     # tolerances; a box drawn round a ball holds background in its corners
     cls = learn_target_colour(image, box, space=args.space, name=getattr(args, "name", None) or "target")
     sys.stdout.write(colour_class_yaml(cls))
+    # the tracker's own colour model (object against its surroundings), learnt the same way from this box
+    share = learn_from_box(image, box).frame_share(image, (x, y, w, h))
+    limit = PerceptionConfig().model.warn_share
+    if share > limit:
+        sys.stderr.write(f"robot colours: warning: the target's colours match {100 * share:.0f} % of the rest of "
+                         f"the image (over {100 * limit:.0f} %): colour alone will not tell it from the "
+                         "background; the tracker's correlation filter has to\n")
+    else:
+        sys.stderr.write(f"robot colours: the target's colours match {100 * share:.0f} % of the rest of the image\n")
     return 0

@@ -19,9 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from vision.types import Rect
+
 BINS = 16
 _SHIFT = 4  # 256 / 16
 _EPS = 1e-6
+_SEEN = 1e-3  # an object histogram share above this: a colour of the object
 _PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actually seen
 
 
@@ -92,9 +95,37 @@ class ColourModel:
         find the target everywhere (the `--init` and `robot colours` warning).
         """
         sub = image_bgr[::step, ::step]
-        lik = self.likelihood(sub)
+        idx = bin_index(sub)
+        assert self._lut is not None and self.fg is not None
+        # a colour the object has (and at least even odds): one never seen on it does not count
+        lik = np.where(self.fg[idx] > _SEEN, self._lut[idx], 0.0)
         keep = np.ones(lik.shape, bool)
         x, y, w, h = exclude
         keep[max(0, y // step):(y + h + step - 1) // step, max(0, x // step):(x + w + step - 1) // step] = False
         n = int(keep.sum())
-        return float((lik[keep] > threshold).sum()) / n if n else 0.0
+        return float((lik[keep] >= threshold).sum()) / n if n else 0.0
+
+
+def learn_from_box(image_bgr: np.ndarray, box: Rect, padding: float = 1.0, inner: float = 0.2) -> ColourModel:
+    """A colour model from a box drawn round the target: the box's core against the ring round it.
+
+    The ring reaches `padding` times the box's mean side beyond each edge
+    (clipped to the image), as the tracker's search window does; the object
+    histogram skips `inner` of the mean side inside the box's edge, where a
+    drawn box holds background.
+    """
+    H, W = image_bgr.shape[:2]
+    b = box.clip(W, H)
+    if b.empty:
+        raise ValueError(f"colour model: box {box.x},{box.y},{box.w},{box.h} lies outside the {W}x{H} image")
+    avg = (b.w + b.h) / 2.0
+    pad = int(round(padding * avg))
+    win = Rect(b.x - pad, b.y - pad, b.w + 2 * pad, b.h + 2 * pad).clip(W, H)
+    patch = image_bgr[win.y:win.y + win.h, win.x:win.x + win.w]
+    ys, xs = np.mgrid[win.y:win.y + win.h, win.x:win.x + win.w]
+    inside = (xs >= b.x) & (xs < b.x + b.w) & (ys >= b.y) & (ys < b.y + b.h)
+    m = int(round(inner * avg / 2.0))
+    core = (xs >= b.x + m) & (xs < b.x + b.w - m) & (ys >= b.y + m) & (ys < b.y + b.h - m)
+    model = ColourModel()
+    model.learn(patch, core if core.any() else inside, ~inside if (~inside).any() else inside)
+    return model

@@ -205,22 +205,25 @@ class Pipeline:
         t1 = time.perf_counter()
         times["ego"] = t1 - t0
         skip = camera_moving and self.cfg.drop_moving_frames
-        # 2. the followed target's model, then colour blobs for the other tracks (capped at max_targets)
+        # 2. the followed target's model, then colour blobs for the other tracks (capped at max_targets).
+        # Without colour classes (`robot track --init`) the model alone carries the followed target; with
+        # them, the target's own blob stays the measurement and the model, stepped and aligned to it every
+        # frame, carries the track's box through the frames colour misses.
+        colours = isinstance(self.detector, TargetDetector) and bool(self.detector.colours)
         mtr = self._model_track()
         self._model_step = None
-        step_model = mtr is not None and not skip and not unusable
-        searching = step_model and self.model is not None and self.model.lost
-        if step_model and not searching:
-            assert self.model is not None
-            self._model_step = self.model.step(image_bgr)
-        sure = self._model_step is not None and not self._model_step.lost
-        others = [tr for tr in self.tracks if tr is not mtr]
+        # The model searches its own window round the last position, so it steps through ego-motion frames
+        # that no single shift explains too (a shift that does explain them has already moved it).
+        step_model = mtr is not None and not skip
+        if step_model and not colours:
+            assert self.model is not None and mtr is not None
+            self._model_step = self.model.step(image_bgr, [mtr.centroid])
+        bridge = self.model.step(image_bgr) if step_model and colours and self.model is not None else None
         dets: list[Detection] = []
         full = False
         if not skip:
             self._set_split_area()
-            # the model's track is searched by the model while it steps, like any other track otherwise
-            searched = others if self._model_step is not None else self.tracks
+            searched = [tr for tr in self.tracks if tr is not mtr] if self._model_step is not None else self.tracks
             windows = [tr.window() for tr in searched]
             full = (not searched and self._model_step is None) or self._frame % self.cfg.acquire_every == 0 \
                 or any(w is None for w in windows)
@@ -230,30 +233,18 @@ class Pipeline:
                 dets = self._detect_windows(image_bgr, [w for w in windows if w is not None])
             if motion is not None:
                 dets = self._moving_only(dets, motion)
-        colours = isinstance(self.detector, TargetDetector) and bool(self.detector.colours)
-        if searching and not colours:
-            # no colour class to find it by: the model searches (its last place, where the track predicts
-            # it, then its own widening pattern)
-            assert mtr is not None and self.model is not None
-            self._model_step = self.model.step(image_bgr, [mtr.centroid])
-        # (with colour classes a lost target's track is found again like any other, by its blobs, and
-        # its model is learnt afresh there)
         t2 = time.perf_counter()
         times["detect"] = t2 - t1
         # 3. track
         if mtr is not None and self._model_step is not None:
             dets = self._follow_model(mtr, self._model_step, dets, image_bgr, t)
         if not skip and unusable and self.tracks:
-            self._coast_ego(dets, t, image_bgr)
+            self._coast_ego(dets, t, image_bgr, exclude=mtr if self._model_step is not None else None)
         elif not skip:
             self._ego_coasts.clear()
             self._associate(dets, t, image_bgr, full, exclude=mtr if self._model_step is not None else None)
-            # its model is learnt again once the blob is the whole target again (not a sliver of it)
-            if mtr is not None and self._model_step is None and mtr.seen_now and mtr.last_seen == t \
-                    and not mtr.search.occluded_frames and not mtr.expired \
-                    and mtr.detection.area >= _WHOLE * self._reference_area(mtr):
-                h, w = image_bgr.shape[:2]
-                self._attach_model(mtr, image_bgr, mtr.box.clip(w, h))
+        if mtr is not None and bridge is not None and not mtr.expired:
+            self._bridge(mtr, bridge, image_bgr, t)
         self.tracks = [tr for tr in self.tracks if not tr.expired]
         if len(self._ranges) > len(self.tracks) or len(self._peaks) > len(self.tracks):
             alive = {tr.id for tr in self.tracks}
@@ -283,10 +274,12 @@ class Pipeline:
         return Percept(timestamp=t, frame_seq=seq, targets=targets, followed_id=followed,
                        ego_motion=ego, search_window=window, stage_times=times)
 
-    def _coast_ego(self, dets: list[Detection], t: float, image_bgr: np.ndarray) -> None:
+    def _coast_ego(self, dets: list[Detection], t: float, image_bgr: np.ndarray, exclude: Track | None = None) -> None:
         """Seed 000: an ego-motion frame does not update the trackers; they coast on their
         (shift-compensated) predictions, not charged a miss, and no rival track is started."""
         for tr in self.tracks:
+            if tr is exclude:
+                continue
             n = self._ego_coasts.get(tr.id, 0) + 1
             self._ego_coasts[tr.id] = n
             if n > self.cfg.window.max_misses:
@@ -375,9 +368,8 @@ class Pipeline:
                       t: float) -> list[Detection]:
         """Move the followed track to the model's box (or coast it while the model searches).
 
-        A colour blob that agrees with the model's box (overlapping it by half
-        or more) gives the target's pixel area for the distance model; the box
-        stays the model's. Returns the detections left for the other tracks:
+        (Without colour classes; with them see `_bridge`.) The area for the
+        distance model is the box's, times the blob fill last measured. Returns the detections left for the other tracks:
         none that lie on the followed target.
         """
         cfg = self.cfg.model
@@ -390,22 +382,6 @@ class Pipeline:
                 tr.search.misses = tr.search.max_misses + 1
             return [d for d in dets if not _inside(d.centroid, st.box)] if dets else dets
         blob = None
-        if isinstance(self.detector, TargetDetector) and self.detector.colours:
-            h, w = image_bgr.shape[:2]
-            found = self.detector.detect(image_bgr, st.box.expand(1.0).clip(w, h))
-            blob = max((d for d in found if d.box.iou(st.box) >= 0.5), key=lambda d: d.box.iou(st.box), default=None)
-            covered = any(_overlap(d.box, st.box) >= 0.5 * st.box.area for d in found)
-            if not covered and self.model is not None:
-                # the configured colour is not on the model's box (hidden, or the model slid off it): lost
-                self._model_step = self.model.declare_lost()
-                return self._follow_model(tr, self._model_step, dets, image_bgr, t)
-        if blob is not None:
-            # The blob is the target itself (not merged: it agrees with the model's box), and its centroid
-            # is finer than the correlation peak: the model moves there, its box keeps the model's size.
-            self._fill = blob.area / max(1.0, float(st.box.area))
-            assert self.model is not None
-            self.model.centre = blob.centroid
-            st = self._model_step = dataclasses.replace(st, centre=blob.centroid, box=self.model.box)
         area = blob.area if blob is not None else self._fill * st.box.area
         det = Detection(box=st.box, centroid=st.centre, area=float(area), label=tr.label,
                         fill=self._fill, aspect=st.box.w / max(1, st.box.h), score=st.confidence)
@@ -413,6 +389,28 @@ class Pipeline:
         self._note_size(tr, det, t)
         tr.box = st.box
         return [d for d in dets if not _inside(d.centroid, st.box)]
+
+    def _bridge(self, tr: Track, st: ModelStep, image_bgr: np.ndarray, t: float) -> None:
+        """With colour classes: align the model to the followed target's own blob, or let it carry the box.
+
+        A frame the track took its own whole blob (not a merge, not a sliver)
+        re-centres and re-scales the model there. A frame colour found
+        nothing for it, the confident model moves the track's box to where it
+        sees the target; that still counts as a miss (reported predicted), as
+        a correlation filter locks happily onto an occluder's edge. A lost
+        model is learnt afresh on the next whole blob.
+        """
+        assert self.model is not None
+        own = tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames
+        if own and tr.detection.area >= _WHOLE * self._reference_area(tr):
+            if self.model.lost:
+                h, w = image_bgr.shape[:2]
+                self._attach_model(tr, image_bgr, tr.box.clip(w, h))
+                return
+            self.model.centre = tr.centroid
+            self.model.rescale_to(tr.detection.box.w, tr.detection.box.h)
+        elif not own and not tr.search.occluded_frames and not st.lost:
+            tr.box = st.box
 
     def _associate(self, dets: list[Detection], t: float, image_bgr: np.ndarray, full: bool,
                    exclude: Track | None = None) -> None:

@@ -117,6 +117,13 @@ class TargetModel:
         """The camera turned: the target moved by (dx, dy) px in the image."""
         self.centre = self._clamp((self.centre[0] + dx, self.centre[1] + dy))
 
+    def rescale_to(self, w: float, h: float) -> None:
+        """Another measurement of the target's size (px): the scale moves to it (the aspect stays)."""
+        bw, bh = self.base
+        want = math.sqrt(max(1.0, w) * max(1.0, h) / (bw * bh))
+        step = self.cfg.scale_step  # at most one scale step a frame: a blob that grows fast is not believed
+        self.scale = min(max(want, self.scale / step, 0.2), self.scale * step, 5.0)
+
     # -- geometry ------------------------------------------------------------------------
     @property
     def size(self) -> tuple[float, float]:

@@ -36,3 +36,23 @@ def test_box_outside_the_image_is_a_clear_error(tmp_path: Path, capsys) -> None:
     cv2.imwrite(str(path), np.zeros((40, 40, 3), np.uint8))
     assert main(["colours", str(path), "--box", "30,30,20,20"]) == 2
     assert "outside the 40x40 image" in capsys.readouterr().err
+
+
+def test_a_target_coloured_like_its_background_is_warned_about(tmp_path: Path, capsys) -> None:
+    # A red ball on a floor of the same red, the rest of the image red too: its colours say nothing.
+    rng = np.random.default_rng(4)
+    img = np.full((240, 320, 3), (40, 40, 210), np.uint8)
+    img[:, :100] = rng.integers(60, 200, (240, 100, 3), dtype=np.uint8)  # some texture on one side
+    cv2.circle(img, (160, 120), 15, (40, 40, 210), -1)
+    path = tmp_path / "red.png"
+    cv2.imwrite(str(path), img)
+    assert main(["colours", str(path), "--box", "144,104,33,33"]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "match" in err
+    # the same ball on a busy background: no warning, and the share is small
+    img = rng.integers(60, 200, (240, 320, 3), dtype=np.uint8)
+    cv2.circle(img, (160, 120), 15, (40, 40, 210), -1)
+    cv2.imwrite(str(path), img)
+    assert main(["colours", str(path), "--box", "144,104,33,33"]) == 0
+    err = capsys.readouterr().err
+    assert "warning" not in err and "match" in err

@@ -156,3 +156,42 @@ def test_parse_box_rejects_garbage_with_a_config_error_only(text):
         assert "--init" in str(exc)
     else:
         assert r.w > 0 and r.h > 0
+
+
+def test_followed_column_and_the_closing_line(tmp_path, capsys):
+    # Two balls of the configured colour: exactly one row per frame is the followed one, and the run ends
+    # with frames, ms per frame and frames lost.
+    sc = Scene(320, 240, balls=[Ball(-0.5, 0.0, 2.0, vx=0.3), Ball(0.5, 0.0, 2.0)])
+    folder, _ = write_folder(tmp_path, n=12, sc=sc)
+    (tmp_path / "p.yaml").write_text(PERCEPTION)
+    out = tmp_path / "out.csv"
+    assert track.run(parse(str(folder), "--out", str(out), "--perception", str(tmp_path / "p.yaml"))) == 0
+    body = read_csv(out)[1:]
+    by_frame = {}
+    for r in body:
+        by_frame.setdefault(int(r[0]), []).append(r[8])
+    assert all(sorted(v) == ["0", "1"] for v in by_frame.values())
+    err = capsys.readouterr().err
+    assert "robot track: 12 frames," in err and "ms per frame (median)" in err and "(p95)" in err
+    assert "0 frames lost" in err
+
+
+def test_a_frame_without_the_target_reports_it_lost_below_the_threshold(tmp_path, capsys):
+    # --init on a ball that then vanishes: its row stays, predicted where it was, below perception.model.lost.
+    sc = scene()
+    d = tmp_path / "frames"
+    d.mkdir()
+    img0, truth, _ = sc.frame(0)
+    for i in range(6):
+        img = sc.frame(i)[0] if i < 3 else Scene(320, 240, balls=[]).frame(i)[0]
+        cv2.imwrite(str(d / f"{i:03d}.png"), img)
+    (u, v), r = truth[0].centre, truth[0].radius
+    out = tmp_path / "out.csv"
+    assert track.run(parse(str(d), "--out", str(out), "--init",
+                           f"{int(u - r)},{int(v - r)},{int(2 * r)},{int(2 * r)}")) == 0
+    body = read_csv(out)[1:]
+    from vision.config import ModelConfig
+    lost = ModelConfig().lost
+    assert all(float(r[7]) >= lost for r in body[:3])
+    assert all(r[8] == "1" and float(r[7]) < lost for r in body[4:])
+    assert "frames lost" in capsys.readouterr().err

@@ -1,0 +1,133 @@
+"""The followed target's appearance model (issue 11): its parts on images with a known answer."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vision.cf_features import CHANNELS, ORIENTATIONS, crop_resize, hog_cells
+from vision.colour_model import ColourModel, learn_from_box
+from vision.config import ModelConfig
+from vision.scale_filter import ScaleFilter
+from vision.target_model import TargetModel
+from vision.types import Rect
+
+
+def textured(h: int, w: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    small = rng.integers(0, 255, (h // 6 + 2, w // 6 + 2, 3), dtype=np.uint8)
+    return cv2.resize(small, (w, h), interpolation=cv2.INTER_CUBIC)
+
+
+def room(h: int = 240, w: int = 320, seed: int = 0) -> np.ndarray:
+    """A dim, mildly textured background (a wall, a floor)."""
+    return cv2.convertScaleAbs(textured(h, w, seed), alpha=0.3, beta=70)
+
+
+def scene(cx: float, cy: float, r: float = 18.0, seed: int = 0, w: int = 320, h: int = 240) -> np.ndarray:
+    img = room(h, w, seed)
+    cv2.circle(img, (int(round(cx * 16)), int(round(cy * 16))), int(round(r * 16)), (30, 120, 230), -1,
+               cv2.LINE_AA, 4)
+    cv2.line(img, (int(cx - r * 0.7), int(cy)), (int(cx + r * 0.7), int(cy)), (20, 20, 20), 3)  # some shape
+    return img
+
+
+def test_hog_cells_put_a_vertical_edge_in_the_horizontal_gradient_bin():
+    g = np.zeros((32, 32), np.float32)
+    g[:, 16:] = 1.0  # an edge across x: the gradient points along x (orientation 0)
+    f = hog_cells(g, 4)
+    assert f.shape == (1, CHANNELS, 8, 8)
+    col = f[0, :ORIENTATIONS, :, 3:5].sum(axis=(1, 2))
+    assert int(np.argmax(col)) == 0 and col[0] > 5 * col[ORIENTATIONS // 2]
+    assert np.allclose(f[0, ORIENTATIONS, :, :3], -0.5) and np.allclose(f[0, ORIENTATIONS, :, 5:], 0.5)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(-50, 400), st.floats(-50, 300), st.floats(1, 200), st.floats(1, 200), st.integers(4, 64))
+def test_crop_resize_gives_the_asked_size_anywhere_even_off_the_image(cx, cy, w, h, out):
+    img = textured(240, 320)
+    p = crop_resize(img, cx, cy, w, h, out, out + 3)
+    assert p.shape == (out + 3, out, 3) and p.dtype == np.uint8
+
+
+def test_colour_model_scores_the_object_above_its_ring_and_pushes_distractors_down():
+    img = textured(240, 320)
+    cv2.circle(img, (160, 120), 15, (30, 120, 230), -1)
+    m = learn_from_box(img, Rect(145, 105, 31, 31))
+    lik = m.likelihood(img)
+    assert lik[120, 160] > 0.8 and np.median(lik[:60]) < 0.3
+    assert m.frame_share(img, (145, 105, 31, 31)) < 0.05
+    # a same-coloured blob counted as a distractor: its colour falls below even odds
+    patch = img[60:180, 100:220].copy()
+    fg = np.zeros(patch.shape[:2], bool)
+    fg[50:70, 50:70] = True
+    dis = np.zeros_like(fg)
+    dis[5:25, 5:25] = True
+    patch[5:25, 5:25] = (30, 120, 230)
+    plain, pushed = ColourModel(), ColourModel(distractor_weight=3.0)
+    plain.learn(patch, fg, ~fg)
+    pushed.learn(patch, fg, ~fg, dis)
+    assert pushed.likelihood(patch)[60, 60] < plain.likelihood(patch)[60, 60]
+
+
+def test_scale_filter_finds_a_grown_target():
+    img = textured(240, 320, 2)
+    sf = ScaleFilter((40.0, 40.0), scales=17, step=1.03)
+    sf.learn(img, (160.0, 120.0), (40.0, 40.0))
+    big = cv2.resize(img, None, fx=1.09, fy=1.09, interpolation=cv2.INTER_LINEAR)
+    c = (160.0 * 1.09 + 0.045, 120.0 * 1.09 + 0.045)
+    f, steps = sf.estimate(big, c, (40.0, 40.0))
+    assert 1.05 <= f <= 1.13 and steps in (2, 3, 4)
+
+
+def test_model_follows_a_moving_target_with_its_own_box_and_says_lost_when_it_is_gone():
+    m = TargetModel(ModelConfig(), scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 30):
+        x = 100 + 3 * i
+        st_ = m.step(scene(x, 120))
+        assert not st_.lost and st_.confidence >= ModelConfig().lost
+        # a filter lags a target crossing a still background at first (the background in its window
+        # matches where the target was), within a fifth of the box
+        assert math.dist(st_.centre, (x, 120)) < 0.2 * 37
+        b = st_.box
+        assert abs(b.w - 37) <= 4 and abs(b.h - 37) <= 4
+    gone = room()  # the same background, no target
+    confs = [m.step(gone).confidence for _ in range(3)]
+    assert min(confs) < ModelConfig().lost and m.lost
+
+
+def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocking():
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
+    for i in range(1, 8):
+        m.step(scene(60 + i, 60))
+    for _ in range(2):
+        m.step(room())
+    assert m.lost
+    relocked_at = None
+    for i in range(60):  # the target is back far from where it was lost; the search widens to it
+        st_ = m.step(scene(250, 180))
+        if not st_.lost:
+            relocked_at = i
+            break
+    assert relocked_at is not None and relocked_at >= 1  # verified on a second frame first
+    assert math.dist(m.centre, (250, 180)) < 4.0
+
+
+def test_box_stays_inside_the_image_when_the_target_leaves_it():
+    m = TargetModel(ModelConfig(), scene(300, 120), Rect(282, 102, 37, 37))
+    for i in range(1, 15):
+        b = m.step(scene(300 + 3 * i, 120)).box
+        assert b.x >= 0 and b.y >= 0 and b.x + b.w <= 320 and b.y + b.h <= 240 and not b.empty
+
+
+def test_bad_box_and_bad_config_are_named():
+    with pytest.raises(ValueError, match="outside"):
+        TargetModel(ModelConfig(), room(), Rect(400, 10, 20, 20))
+    with pytest.raises(ValueError, match="relock"):
+        ModelConfig(lost=0.5, relock=0.4)
