@@ -1,41 +1,47 @@
-"""Vision speed and success benchmark (issue 5 point 10). Prints medians and ratios from one run.
+"""Vision tracking benchmark (issue 11): `robot track`'s tracker against OpenCV's KCF and CSRT, in one run.
 
-Run it in its own environment, which has OpenCV's contrib trackers (KCF,
-CSRT, legacy MOSSE); never install contrib into the project's .venv (it
-conflicts with opencv-python-headless):
+Every sequence in the development set (`--sequences`, default
+`../shared/data/sequences` beside the repository: real OTB frames with a
+ground-truth box per frame) and the rendered sequences (bench/sequences.py)
+are tracked by each tracker, initialised once on the first frame's box.
+Printed per sequence: success (the share of frames after the first whose
+box has IoU >= 0.5 with the truth; on rendered frames only frames where the
+ball is wholly in view and unoccluded count), median ms per frame (CPU
+time of the update, `time.thread_time`, so other jobs on the machine weigh
+less), and the ratios of CSRT's and KCF's median to ours; then the means
+over the real sequences and the median step over all real frames pooled.
 
-    python3 -m venv bench/.venv
-    bench/.venv/bin/pip install numpy scipy opencv-contrib-python-headless
-    bench/.venv/bin/python bench/bench_vision.py            # full run, ~1 min
-    bench/.venv/bin/python bench/bench_vision.py --quick    # fewer frames
+Ours is exactly what `robot track SOURCE --init x,y,w,h` runs: the default
+perception config, `robot.track.make_pipeline`, `Pipeline.process` per
+frame, the followed row's box (also on frames it reports lost, with a
+confidence below `perception.model.lost`; those are counted too).
 
-In the project's .venv it still runs; the OpenCV trackers are then reported
-as unavailable. One OpenCV thread (cv2.setNumThreads(1)), as on a small
-robot computer. Nothing here is a timed assertion; the numbers go into
-docs/readme/vision-tracking.md.
+KCF and CSRT live in opencv-contrib, which must never become a dependency
+of the robot. When this interpreter's cv2 lacks them, the script makes its
+own environment, bench/.venv, with opencv-contrib-python-headless at the
+project's opencv-python-headless version (plus numpy and pyyaml), and runs
+itself there:
 
-What is measured, per frame size (160x120 .. 1280x720):
-- acquisition: the whole-frame colour blob search, per colour space, and
-  OpenCV's bare Lab conversion + inRange + connectedComponentsWithStats on
-  the same frame (the floor any colour acquisition has to pay);
-- tracked step: `Pipeline.process` on a frame while a target is tracked
-  (search window only), per tracker and per colour space;
-- OpenCV's KCF / CSRT / MOSSE `update` on the same frames;
-- success rate on the accuracy sequences (moving, occluded, panning,
-  crossing twin, lighting drift): frames whose reported box overlaps the
-  true box with IoU >= 0.5 (while the target is visible);
-- memory: tracemalloc peak over the tracked steps after warm-up, and over a
-  whole sequence.
+    .venv/bin/python bench/bench_vision.py             # ~3 min on 2 cores
+    .venv/bin/python bench/bench_vision.py --quick     # 40 frames a sequence
+    .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
+
+One OpenCV thread (cv2.setNumThreads(1)), as on a small robot computer.
+Nothing here is a timed assertion; the numbers go into README.md
+(Vision: speed and success) and docs/readme/vision-tracking.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
+import subprocess
 import sys
 import time
 import tracemalloc
+from dataclasses import dataclass, field
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -49,6 +55,9 @@ from vision.colour import ColourClassConfig  # noqa: E402
 from vision.config import AttentionConfig, PerceptionConfig, TargetConfig  # noqa: E402
 from vision.pipeline import Pipeline  # noqa: E402
 from vision.types import Rect  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+BENCH_VENV = REPO / "bench" / ".venv"
 
 SIZES = [(160, 120), (320, 240), (640, 480), (1280, 720)]
 # The synthetic orange (BGR 20,110,235) in each space, OpenCV 8-bit units, wide for lighting drift.
@@ -137,37 +146,9 @@ def bench_tracked(frames_n: int, trackers: list[str]) -> tuple[list[tuple], dict
     return rows, mem
 
 
-def opencv_trackers() -> dict:
-    out = {}
-    if hasattr(cv2, "TrackerKCF_create"):
-        out["KCF"] = cv2.TrackerKCF_create
-    if hasattr(cv2, "TrackerCSRT_create"):
-        out["CSRT"] = cv2.TrackerCSRT_create
-    legacy = getattr(cv2, "legacy", None)
-    if legacy is not None and hasattr(legacy, "TrackerMOSSE_create"):
-        out["MOSSE(cv)"] = legacy.TrackerMOSSE_create
-    return out
-
-
 def truth_box(tr) -> Rect:
     (u, v), r = tr.centre, tr.radius
     return Rect(int(round(u - r)), int(round(v - r)), int(round(2 * r + 1)), int(round(2 * r + 1)))
-
-
-def bench_opencv_speed(frames_n: int) -> list[tuple]:
-    rows = []
-    makers = opencv_trackers()
-    for w, h in SIZES:
-        sc = speed_scene(w, h)
-        frames = [sc.frame(i) for i in range(frames_n + 1)]
-        row = [f"{w}x{h}"]
-        for name, make in makers.items():
-            t = make()
-            b = truth_box(frames[0][1][0])
-            t.init(frames[0][0], (b.x, b.y, b.w, b.h))
-            row.append(median_ms([timed(t.update, f[0]) for f in frames[1:]]))
-        rows.append(tuple(row))
-    return rows
 
 
 def sequences() -> dict[str, Scene]:
@@ -193,41 +174,6 @@ def scored(tt, sc: Scene) -> bool:
     return tt.visible and r <= u <= sc.width - 1 - r and r <= v <= sc.height - 1 - r
 
 
-def success(frames_n: int) -> dict[str, dict[str, float]]:
-    """Per tracker: fraction of frames (target visible) whose box has IoU >= 0.5 with the truth."""
-    result: dict[str, dict[str, float]] = {}
-    for seq, sc in sequences().items():
-        frames = [sc.frame(i) for i in range(frames_n)]
-        for tracker in ("predictive", "kalman", "mosse"):
-            p = Pipeline(config("lab", tracker), sc.intrinsics)
-            hits = total = 0
-            for i, (img, truths, pan) in enumerate(frames):
-                per = p.process(img, i / sc.fps, pan=pan)
-                tt = target_truth(truths)
-                if not scored(tt, sc):
-                    continue
-                total += 1
-                f = per.followed
-                hits += bool(f is not None and not f.predicted and f.box.iou(truth_box(tt)) >= 0.5)
-            result.setdefault(f"ours/{tracker}", {})[seq] = hits / max(1, total)
-        for name, make in opencv_trackers().items():
-            t = make()
-            b = truth_box(target_truth(frames[0][1]))
-            t.init(frames[0][0], (b.x, b.y, b.w, b.h))
-            hits = total = 0
-            for img, truths, _ in frames[1:]:
-                ok, box = t.update(img)
-                tt = target_truth(truths)
-                if not scored(tt, sc):
-                    continue
-                total += 1
-                if ok:
-                    r = Rect(*(int(round(v)) for v in box))
-                    hits += r.iou(truth_box(tt)) >= 0.5
-            result.setdefault(name, {})[seq] = hits / max(1, total)
-    return result
-
-
 def table(title: str, head: list[str], rows: list[tuple]) -> None:
     print(f"\n### {title}\n")
     print("| " + " | ".join(head) + " |")
@@ -236,14 +182,222 @@ def table(title: str, head: list[str], rows: list[tuple]) -> None:
         print("| " + " | ".join(f"{v:.3f}" if isinstance(v, float) else str(v) for v in r) + " |")
 
 
+# -- issue 11: real and rendered sequences, ours against KCF and CSRT --------------------------------------
+
+@dataclass
+class Sequence:
+    name: str
+    frames: list[np.ndarray]
+    truth: list[Rect | None]  # None: not scored on that frame (rendered ball hidden or cut by the edge)
+    real: bool
+
+
+@dataclass
+class Score:
+    hits: int = 0
+    total: int = 0
+    times: list[float] = field(default_factory=list)
+    lost: int = 0
+    trusted: list[tuple[bool, bool]] = field(default_factory=list)  # per scored frame: (trusted, right)
+
+    @property
+    def success(self) -> float:
+        return self.hits / max(1, self.total)
+
+    @property
+    def median_ms(self) -> float:
+        return statistics.median(self.times) * 1e3 if self.times else float("nan")
+
+
+def default_sequences() -> Path:
+    for base in (REPO.parent, REPO.parent.parent):
+        p = base / "shared" / "data" / "sequences"
+        if p.is_dir():
+            return p
+    return REPO.parent / "shared" / "data" / "sequences"
+
+
+def read_truth(path: Path) -> list[Rect]:
+    """OTB ground truth: one `x,y,w,h` a line (commas or tabs), 1-based pixels -> 0-based Rects."""
+    out = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            x, y, w, h = (float(v) for v in line.replace("\t", ",").replace(" ", ",").split(",") if v)
+        except ValueError:
+            raise SystemExit(f"{path}:{n}: expected x,y,w,h, got {line!r}") from None
+        out.append(Rect(int(round(x - 1)), int(round(y - 1)), int(round(w)), int(round(h))))
+    return out
+
+
+def real_sequences(root: Path, limit: int | None) -> list[Sequence]:
+    if not root.is_dir():
+        raise SystemExit(f"{root}: no such folder (expected <name>/img/*.jpg and <name>/groundtruth.txt; "
+                         "give --sequences)")
+    out = []
+    for d in sorted(p for p in root.iterdir() if (p / "groundtruth.txt").is_file() and (p / "img").is_dir()):
+        files = sorted((d / "img").glob("*.jpg"))[:limit]
+        truth = read_truth(d / "groundtruth.txt")[:len(files)]
+        frames = []
+        for f in files:
+            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
+            if img is None:
+                raise SystemExit(f"{f}: not a readable image")
+            frames.append(img)
+        out.append(Sequence(d.name, frames[:len(truth)], list(truth), True))
+    if not out:
+        raise SystemExit(f"{root}: no sequence folders (<name>/img/*.jpg with <name>/groundtruth.txt)")
+    return out
+
+
+def rendered_sequences(n: int) -> list[Sequence]:
+    out = []
+    for name, sc in sequences().items():
+        frames, truth = [], []
+        for i in range(n):
+            img, truths, _ = sc.frame(i)
+            tt = target_truth(truths)
+            frames.append(img)
+            truth.append(truth_box(tt) if scored(tt, sc) or i == 0 else None)
+        out.append(Sequence(f"rendered {name}", frames, truth, False))
+    return out
+
+
+def run_ours(seq: Sequence) -> Score:
+    """`robot track FRAMES --init BOX` with the default perception config."""
+    from robot.track import is_lost, make_pipeline
+
+    cfg = PerceptionConfig()
+    score = Score()
+    pipe = make_pipeline(cfg, seq.frames[0], seq.truth[0], 60.0, 0.0)
+    for i in range(1, len(seq.frames)):
+        t0 = time.thread_time()
+        per = pipe.process(seq.frames[i], i / 30.0, seq=i)
+        score.times.append(time.thread_time() - t0)
+        score.lost += is_lost(per, cfg.model.lost)
+        truth = seq.truth[i]
+        if truth is None:
+            continue
+        score.total += 1
+        f = per.followed
+        right = f is not None and f.box.iou(truth) >= 0.5
+        score.hits += right
+        score.trusted.append((not is_lost(per, cfg.model.lost), right))
+    return score
+
+
+def run_opencv(seq: Sequence, make) -> Score:
+    score = Score()
+    tr = make()
+    b = seq.truth[0]
+    tr.init(seq.frames[0], (b.x, b.y, b.w, b.h))
+    for i in range(1, len(seq.frames)):
+        t0 = time.thread_time()
+        ok, box = tr.update(seq.frames[i])
+        score.times.append(time.thread_time() - t0)
+        score.lost += not ok
+        truth = seq.truth[i]
+        if truth is None:
+            continue
+        score.total += 1
+        score.hits += bool(ok) and Rect(*(int(round(v)) for v in box)).iou(truth) >= 0.5
+    return score
+
+
+def ensure_contrib(argv: list[str]) -> int | None:
+    """Re-run in bench/.venv (made if missing) when this cv2 has no CSRT; None to go on here."""
+    if hasattr(cv2, "TrackerCSRT_create") and hasattr(cv2, "TrackerKCF_create"):
+        return None
+    if os.environ.get("ROBOT_BENCH_IN_VENV"):
+        raise SystemExit("bench/.venv's cv2 has no TrackerCSRT_create: reinstall opencv-contrib-python-headless there")
+    from importlib import metadata
+
+    try:
+        version = metadata.version("opencv-python-headless")
+    except metadata.PackageNotFoundError:
+        version = cv2.__version__
+    py = BENCH_VENV / "bin" / "python"
+    if not py.exists():
+        print(f"(making {BENCH_VENV} with opencv-contrib-python-headless=={version} for KCF and CSRT)", flush=True)
+        subprocess.run([sys.executable, "-m", "venv", str(BENCH_VENV)], check=True)
+        subprocess.run([str(py), "-m", "pip", "install", "-q", f"opencv-contrib-python-headless=={version}",
+                        f"numpy=={np.__version__}", "pyyaml"], check=True)
+    env = dict(os.environ, ROBOT_BENCH_IN_VENV="1")
+    return subprocess.call([str(py), str(Path(__file__).resolve()), *argv], env=env)
+
+
+def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
+    makers = {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
+    rows, pooled = [], {"ours": [], "KCF": [], "CSRT": []}
+    means = {k: [] for k in pooled}
+    lost_total = 0
+    calib: list[tuple[bool, bool]] = []
+    for seq in real + rendered:
+        h, w = seq.frames[0].shape[:2]
+        scores = {"ours": run_ours(seq)}
+        for name, make in makers.items():
+            scores[name] = run_opencv(seq, make)
+        o, k, c = scores["ours"], scores["KCF"], scores["CSRT"]
+        rows.append((seq.name, f"{w}x{h}", len(seq.frames), o.success, o.median_ms, k.success, k.median_ms,
+                     c.success, c.median_ms, c.median_ms / o.median_ms, k.median_ms / o.median_ms, o.lost))
+        if seq.real:
+            lost_total += o.lost
+            calib += o.trusted
+            for name, sc in scores.items():
+                pooled[name] += sc.times
+                means[name].append(sc.success)
+        print(f"  {seq.name}: done", file=sys.stderr, flush=True)
+    head = ["sequence", "size", "frames", "ours", "ours ms", "KCF", "KCF ms", "CSRT", "CSRT ms",
+            "CSRT ms / ours", "KCF ms / ours", "ours lost"]
+    table("Success (IoU >= 0.5, initialised once on the first box) and median ms per frame", head, rows)
+    med = {k: statistics.median(v) * 1e3 for k, v in pooled.items()}
+    mean = {k: sum(v) / len(v) for k, v in means.items()}
+    worst = min(r[3] / max(r[7], 1e-9) for r, s in zip(rows, real + rendered) if s.real)
+    table("Real sequences: mean success and the median step over all their frames", [
+        "tracker", "mean success", "median ms (all real frames)", "ratio to ours (ms)"], [
+        ("ours", mean["ours"], med["ours"], 1.0),
+        ("KCF", mean["KCF"], med["KCF"], med["KCF"] / med["ours"]),
+        ("CSRT", mean["CSRT"], med["CSRT"], med["CSRT"] / med["ours"])])
+    print(f"\nOurs against CSRT on the real sequences: mean success {mean['ours']:.3f} vs {mean['CSRT']:.3f}, "
+          f"worst sequence at {worst:.2f}x CSRT's; median step {med['CSRT'] / med['ours']:.1f}x faster than CSRT, "
+          f"{med['KCF'] / med['ours']:.2f}x KCF's speed; {lost_total} real frames reported lost.")
+    right = [tr for tr, ok in calib if ok]
+    wrong = [tr for tr, ok in calib if not ok]
+    print(f"Confidence threshold (perception.model.lost) on the real frames: {len(right)} right (IoU >= 0.5), "
+          f"{100 * sum(right) / max(1, len(right)):.1f} % of them trusted; {len(wrong)} wrong, "
+          f"{100 * (len(wrong) - sum(wrong)) / max(1, len(wrong)):.1f} % of them reported lost.")
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="fewer frames per measurement")
+    ap.add_argument("--quick", action="store_true", help="40 frames a sequence, fewer frames per median")
+    ap.add_argument("--sequences", type=Path, default=None, help="folder of OTB-style sequences "
+                    "(default: ../shared/data/sequences beside the repository)")
+    ap.add_argument("--micro", action="store_true", help="also the synthetic acquisition/tracked-step/memory tables")
+    ap.add_argument("--here", action="store_true", help="never switch to bench/.venv (no KCF/CSRT without contrib)")
     args = ap.parse_args(argv)
+    if not args.here:
+        code = ensure_contrib(argv)
+        if code is not None:
+            return code
     cv2.setNumThreads(1)
-    n = 15 if args.quick else 40
-    print(f"OpenCV {cv2.__version__}, numpy {np.__version__}, threads {cv2.getNumThreads()}, "
-          f"{n} frames per median; times in ms")
+    print(f"OpenCV {cv2.__version__}, numpy {np.__version__}, threads {cv2.getNumThreads()}; times are CPU ms "
+          "per frame (median)")
+    if hasattr(cv2, "TrackerCSRT_create"):
+        root = args.sequences or default_sequences()
+        limit = 40 if args.quick else None
+        bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120))
+    else:
+        print("\n(OpenCV contrib trackers not in this environment: run without --here)")
+    if args.micro:
+        micro(15 if args.quick else 40)
+    return 0
+
+
+def micro(n: int) -> None:
+    """The synthetic acquisition, tracked-step and memory tables (issue 5)."""
     acq = bench_acquisition(n)
     table("Full-frame acquisition (ms, median)", ["size", "cv bare Lab+inRange+CC", "ours lab", "ours hsv",
                                                   "ours yuv", "ours rgb", "ours lab, every pixel"], acq)
@@ -251,33 +405,9 @@ def main(argv: list[str] | None = None) -> int:
     tracked, mem = bench_tracked(n, trackers)
     table("Tracked step, whole Pipeline.process (ms, median)",
           ["size", "kalman lab", "kalman hsv", "kalman yuv", "kalman rgb", "predictive lab", "mosse lab"], tracked)
-    cv_names = list(opencv_trackers())
-    if cv_names:
-        cvs = bench_opencv_speed(n)
-        table("OpenCV trackers, update (ms, median)", ["size"] + cv_names, cvs)
-        ratios = []
-        for (size, *ours), (_, *theirs), (_, bare, *acq_ours) in zip(tracked, cvs, acq):
-            ratios.append((size, *(t / ours[0] for t in theirs), bare / acq_ours[0]))
-        table("Ratios (bigger = ours faster)", ["size"] + [f"{c} / ours kalman tracked" for c in cv_names]
-              + ["bare Lab / ours lab acquisition"], ratios)
-    else:
-        print("\n(OpenCV contrib trackers not installed in this environment: run in bench/.venv)")
     peaks = [(k[0], k[1], k[2], v / 1024.0) for k, v in mem.items() if k[2] == "lab"]
     table("Memory: tracemalloc peak over tracked steps after warm-up (KiB)", ["size", "tracker", "space", "KiB"],
           peaks)
-    tracemalloc.start()
-    sc = speed_scene(640, 480)
-    p = Pipeline(config("lab"), sc.intrinsics)
-    for i in range(30):
-        p.process(sc.frame(i)[0], i / 30)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    print(f"\nPeak traced memory over a 30-frame 640x480 sequence incl. rendering: {peak / 1024:.0f} KiB")
-    succ = success(60 if args.quick else 120)
-    seqs = list(sequences())
-    table("Success rate (IoU >= 0.5 while visible)", ["tracker"] + seqs + ["mean"],
-          [(name, *(r[s] for s in seqs), sum(r.values()) / len(r)) for name, r in succ.items()])
-    return 0
 
 
 if __name__ == "__main__":

@@ -15,7 +15,12 @@ search windows, or in the whole frame when nothing is tracked and every
 `acquire_every` frames (to pick up new candidates); (3) track: optimal gated
 assignment of detections to trackers (Kalman / seed 000 predictive), MOSSE
 correlation for trackers colour missed, new trackers for unclaimed blobs,
-expiry; (4) attention picks the followed target; (5) estimate bearing,
+expiry; the followed target's appearance model (vision.target_model, issue
+11) steps every frame: with no colour class it alone gives that target's
+box, centre and confidence, with colour classes it is aligned to the
+target's own blob and carries the box where colour misses; (4) attention
+picks the followed target (a newly followed one gets a model learnt from
+its box); (5) estimate bearing,
 elevation and distance for every trusted target. Each stage's wall time is
 in `Percept.stage_times` (seconds).
 
@@ -35,7 +40,6 @@ so two pipelines (two cameras) run side by side.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import time
@@ -95,7 +99,6 @@ class Pipeline:
         self.model: TargetModel | None = None
         self._model_id: int | None = None
         self._model_step: ModelStep | None = None
-        self._fill = 1.0  # the followed target's blob area over its model box area, when last both were seen
         self.colour_share: float | None = None  # share of the rest of the frame the new model's colours match
 
     # -- set-up --------------------------------------------------------------------------
@@ -368,9 +371,10 @@ class Pipeline:
                       t: float) -> list[Detection]:
         """Move the followed track to the model's box (or coast it while the model searches).
 
-        (Without colour classes; with them see `_bridge`.) The area for the
-        distance model is the box's, times the blob fill last measured. Returns the detections left for the other tracks:
-        none that lie on the followed target.
+        Without colour classes (with them see `_bridge`). The area for the
+        distance model is the box's (a size model with `measure: area` then
+        reads a box-filling target). Returns the detections left for the
+        other tracks: none that lie on the followed target.
         """
         cfg = self.cfg.model
         if st.lost:
@@ -381,10 +385,8 @@ class Pipeline:
                 self._drop_model()
                 tr.search.misses = tr.search.max_misses + 1
             return [d for d in dets if not _inside(d.centroid, st.box)] if dets else dets
-        blob = None
-        area = blob.area if blob is not None else self._fill * st.box.area
-        det = Detection(box=st.box, centroid=st.centre, area=float(area), label=tr.label,
-                        fill=self._fill, aspect=st.box.w / max(1, st.box.h), score=st.confidence)
+        det = Detection(box=st.box, centroid=st.centre, area=float(st.box.area), label=tr.label,
+                        aspect=st.box.w / max(1, st.box.h), score=st.confidence)
         tr.update(det, t)
         self._note_size(tr, det, t)
         tr.box = st.box

@@ -30,8 +30,8 @@ reaches `relock` in two consecutive frames at about the same place.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 import dataclasses
+from dataclasses import dataclass
 from typing import Iterator, Sequence
 
 import cv2
