@@ -154,8 +154,8 @@ class ModelConfig:
                            "target still counts as fully seen")
     confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
                                   "the confident frames")
-    lost: float = spec(0.3, ge=0.0, le=1.0, doc="confidence below which the target is lost (calibrated on the "
-                       "development sequences, see docs/readme/vision-tracking.md)")
+    lost: float = spec(0.3, ge=0.0, le=1.0, doc="confidence below which the target is lost (its split of right and "
+                       "wrong frames: bench/bench_vision.py)")
     relock: float = spec(0.45, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
     redetect_windows: int = spec(4, ge=1, le=64, doc="windows evaluated per frame while the target is lost")
     distractor_weight: float = spec(1.0, ge=0.0, doc="weight of look-alike regions near the target in the "
