@@ -1,9 +1,12 @@
-"""The Kobuki driver: feedback stream in, base-control commands out, one protocol core, two runners.
+"""The Kobuki driver: units and state over the sans-I/O `KobukiSession`, run by an injected runner.
 
-REAL mode (no pump): a reader thread blocks on the port (with its timeout),
-feeds the parser and sends due refreshes. LOCKSTEP mode (pump given): no
-threads; open() calls pump() wherever it would wait, and the simulation
-runner calls poll(now) once per step (docs/design.md, "Time and I/O").
+The protocol's timing (silence until the base speaks, identity requests,
+keep-alive refresh, link-loss and command watchdogs) lives in
+`drivers.kobuki.session`; who waits for the port is the runner's business
+(`drivers.runner`: a reader thread on a robot, lockstep in simulation),
+chosen by whoever builds the driver (docs/design.md, "Drivers"). This module
+turns velocities into base-control units and feedback into a `BaseState`
+(odometry, bumpers, cliffs, battery) and edge events.
 
 Safety (sheet §3, §8): the base is not known to stop by itself when
 commands stop, so the driver stops it on its own command timeout, on link
@@ -21,14 +24,16 @@ from dataclasses import dataclass
 from typing import Callable
 
 from drivers.clock import Clock
-from drivers.errors import DeviceTimeout, PortError, ProtocolError
+from drivers.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
 from drivers.interfaces import DriveBase, Speaker
 from drivers.kobuki import codec, models
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.feedback import (BUMPER_CENTRE, BUMPER_LEFT, BUMPER_RIGHT, CLIFF_CENTRE, CLIFF_LEFT,
                                      CLIFF_RIGHT, OVER_CURRENT_LEFT, OVER_CURRENT_RIGHT, WHEEL_DROP_LEFT,
-                                     WHEEL_DROP_RIGHT, Feedback, decode_feedback, unique_id_text)
+                                     WHEEL_DROP_RIGHT, Feedback, unique_id_text)
 from drivers.kobuki.odometry import Odometry
+from drivers.kobuki.session import KobukiSession
+from drivers.runner import Runner, RunnerFactory, ThreadedRunner
 from drivers.transport import Port, open_port
 from drivers.types import BaseState, DeviceInfo, DriveLimits
 
@@ -52,43 +57,42 @@ _EDGES = (("bumper", "bumper", ((BUMPER_LEFT, "left"), (BUMPER_CENTRE, "centre")
 
 
 class KobukiBase(DriveBase, Speaker):
-    """A Kobuki base (also its speaker: tones and the firmware's sound sequences)."""
+    """A Kobuki base (also its speaker: tones and the firmware's sound sequences).
+
+    `runner` makes the runner for the session and the port: `ThreadedRunner`
+    (default, hardware) or `drivers.runner.lockstep(pump)` in simulation.
+    """
 
     name = "kobuki"
 
     def __init__(self, config: KobukiConfig, clock: Clock, port: Port | None = None,
-                 pump: Callable[[], None] | None = None, name: str | None = None) -> None:
+                 runner: RunnerFactory = ThreadedRunner, name: str | None = None) -> None:
         super().__init__(name)
         self.config = config
         self.clock = clock
         self._port = port
         self._own_port = port is None
-        self._pump = pump
-        self._parser = codec.PacketParser()
+        self._make_runner = runner
+        self._runner: Runner | None = None
+        self.session = self._new_session()
         self._odom = Odometry(models.WHEEL_BASE, models.METRES_PER_TICK, use_gyro=config.heading == "gyro")
-        self._lock = threading.RLock()
-        self._wlock = threading.Lock()
-        self._cond = threading.Condition(self._lock)
+        self._lock = threading.RLock()  # the driver's state; the runner's lock guards the session
         self._stop_evt = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._state = BaseState(timestamp=0.0, pose_source="odometry")
-        self._error: PortError | None = None
+        self._reconnected = threading.Event()
         self._reconnecting = False
-        self._cmd = (0, 0)  # speed mm/s, radius mm as last sent
-        self._nonzero = False
-        self._last_drive = 0.0
-        self._last_write = -math.inf
-        self._last_packet: float | None = None
-        self._alive = False
-        self._bytes_seen = 0
-        self._identity_until = math.inf
-        self._reask = False  # ask for the identity again (after a link loss or reconnect)
+        self._reconnect_thread: threading.Thread | None = None
+        self._failure_stopped: BaseException | None = None
+        self._state = BaseState(timestamp=0.0, pose_source="odometry")
         self._hw = self._fw = None
         self._udid: tuple[int, int, int] | None = None
         self._gains = None
         self._last_bits: dict[str, int] = {}
         self._events: list[KobukiEvent] = []
-        self.packets = 0
+
+    def _new_session(self) -> KobukiSession:
+        cfg = self.config
+        return KobukiSession(cfg.feedback_timeout, cfg.command_timeout, cfg.refresh_interval, cfg.identity_timeout,
+                             self.name)
 
     # ---- lifecycle ----------------------------------------------------------
     def _open(self) -> None:
@@ -96,39 +100,42 @@ class KobukiBase(DriveBase, Speaker):
         self._stop_evt.clear()  # open() may be retried after a failed attempt
         if self._own_port:
             self._port = open_port(cfg.port, baudrate=cfg.baud, timeout=cfg.read_timeout)
+        self.session = self._new_session()
         try:
-            if self._pump is None:
-                self._thread = threading.Thread(target=self._reader, name=f"{self.name}-reader", daemon=True)
-                self._thread.start()
-            if not self._wait(lambda: self.packets > 0, cfg.open_timeout):
-                self._raise_error()
-                if self._bytes_seen:
+            self._start_runner(self._port)
+            if not self._runner.wait(lambda: self.session.packets > 0, cfg.open_timeout):
+                if self.session.bytes_seen:
                     raise DeviceTimeout(
-                        f"{self.name} on {self._port.url}: received {self._bytes_seen} bytes in {cfg.open_timeout} s "
-                        f"but no valid Kobuki packet: wrong baud rate (a Kobuki runs at 115200 8N1, config has "
-                        f"{cfg.baud}) or not a Kobuki on this port?")
+                        f"{self.name} on {self._port.url}: received {self.session.bytes_seen} bytes in "
+                        f"{cfg.open_timeout} s but no valid Kobuki packet: wrong baud rate (a Kobuki runs at 115200 "
+                        f"8N1, config has {cfg.baud}) or not a Kobuki on this port?")
                 raise DeviceTimeout(
                     f"{self.name} on {self._port.url}: no feedback within {cfg.open_timeout} s (a Kobuki streams "
                     f"50 packets/s from power-on): is it switched on, is the USB cable in, is this the right port?")
-            with self._lock:
-                self._identity_until = self.clock.now() + cfg.identity_timeout
-            self._request_identity()
-            if not self._wait(lambda: self._udid is not None, cfg.identity_timeout):
+            self._send(lambda now: self.session.request_identity(now))
+            if not self._runner.wait(lambda: self._udid is not None, cfg.identity_timeout):
                 log.warning("%s: no version/unique-id reply within %.1f s; going on without them",
                             self.name, cfg.identity_timeout)
-            self._raise_error()
             self._check_firmware()
-            self._send(0, 0)
+            self._send(lambda now: self.session.stop(now), key="base")
         except BaseException:
             self._release()
             raise
         log.info("%s: open on %s (%s)", self.name, self._port.url, self.info.firmware or "firmware unknown")
 
+    def _start_runner(self, port: Port) -> None:
+        runner = self._make_runner(self.session, port, self.clock, name=self.name, on_events=self._on_events)
+        self._runner = runner
+        runner.start()
+
     def _release(self) -> None:
         self._stop_evt.set()
-        t = self._thread
+        t = self._reconnect_thread
         if t is not None and t is not threading.current_thread():
             t.join(timeout=2.0)
+        runner = self._runner
+        if runner is not None:
+            runner.close()
         port = self._port
         if port is not None:
             port.close()
@@ -143,58 +150,56 @@ class KobukiBase(DriveBase, Speaker):
         if str(fw) not in models.RECOMMENDED_FIRMWARE:
             log.warning("%s: firmware %s; recommended %s", self.name, fw, " or ".join(models.RECOMMENDED_FIRMWARE))
 
-    def _wait(self, cond: Callable[[], bool], timeout: float) -> bool:
-        """Wait until cond() or `timeout` on the injected clock (lockstep) / real seconds (reader thread)."""
-        if self._pump is None:
-            with self._cond:
-                return self._cond.wait_for(
-                    lambda: cond() or (self._error is not None and not self._reconnecting), timeout) and cond()
-        t0 = self.clock.now()
-        while not cond():
-            if self._error is not None or self.clock.now() - t0 > timeout:
-                return False
-            self._pump()
-            try:
-                self._ingest(self._port.read_available(), self.clock.now())
-            except PortError as exc:
-                self._fail(exc)
-        return True
-
-    # ---- I/O runners ----------------------------------------------------------
     def poll(self, now: float) -> None:
-        """LOCKSTEP: drain the port, update state, send what is due. Re-raises a dead port."""
+        """One lockstep step of the runner (a threaded runner services itself: nothing to do)."""
         self._check_not_closed()
-        self._raise_error()
+        if self._runner is not None:
+            self._runner.poll(now)
+
+    # ---- failures and reconnecting ------------------------------------------------
+    def _check_failed(self) -> None:
+        """A failed runner: stop the base where the port still writes, then re-raise (or reconnect)."""
+        runner = self._runner
+        if runner is None or runner.failure is None:
+            return
+        exc = runner.failure
+        if self._failure_stopped is not exc:
+            self._failure_stopped = exc
+            self._stop_directly()
+            if self._may_reconnect(exc):
+                self._start_reconnect()
+        if self._reconnecting:
+            return  # state() keeps the last state (alive False); drive() sends nothing
+        runner.check()
+
+    def _stop_directly(self) -> None:
+        """The runner's threads are gone: write the stop on the port ourselves if it still takes bytes."""
+        port = self._port
+        if port is None or port.closed:
+            return
         try:
-            self._ingest(self._port.read_available(), now)
-            self._service(now)
-        except PortError as exc:
-            self._fail(exc)
-            raise
+            with self._runner.lock:
+                data = self.session.stop(self.clock.now())
+            port.write(data)
+        except Exception as exc:  # noqa: BLE001 - the port may be the thing that died
+            log.debug("%s: no stop after the failure (%s)", self.name, exc)
 
-    def _reader(self) -> None:
-        while not self._stop_evt.is_set():
-            try:
-                data = self._port.read(4096)
-                now = self.clock.now()
-                self._ingest(data, now)
-                self._service(now)
-            except PortError as exc:
-                if self._stop_evt.is_set():
-                    return
-                retry = self.config.reconnect and self._own_port and self._opened
-                self._reconnecting = retry
-                self._fail(exc)
-                if not (retry and self._reconnect()):
-                    self._reconnecting = False
-                    return
+    def _may_reconnect(self, exc: BaseException) -> bool:
+        return self.config.reconnect and self._own_port and self._opened and isinstance(exc, PortError)
 
-    def _reconnect(self) -> bool:
+    def _start_reconnect(self) -> None:
+        self._reconnecting = True
+        self._reconnected.clear()
+        self._reconnect_thread = threading.Thread(target=self._reconnect, name=f"{self.name}-reconnect", daemon=True)
+        self._reconnect_thread.start()
+
+    def _reconnect(self) -> None:
         """Reopen config.port with doubling back-off until it works or the driver is closed."""
         wait = 0.2
-        old = self._port
-        if old is not None:
-            old.close()
+        old, port = self._runner, self._port
+        old.close()
+        if port is not None:
+            port.close()
         while not self._stop_evt.wait(wait):
             try:
                 port = open_port(self.config.port, baudrate=self.config.baud, timeout=self.config.read_timeout)
@@ -202,52 +207,21 @@ class KobukiBase(DriveBase, Speaker):
                 log.info("%s: reconnect failed (%s); next try in %.1f s", self.name, exc, wait)
                 wait = min(wait * 2.0, self.config.reconnect_max_interval)
                 continue
-            with self._cond:
+            with old.lock, self._lock:
                 self._port = port
-                self._error = None
-                self._reconnecting = False
-                self._parser.reset()
+                self.session.restart(self.clock.now())
                 self._odom.rebase()
-                self._alive = False
-                self._cmd, self._nonzero = (0, 0), False
-                self._identity_until = self.clock.now() + self.config.identity_timeout
-                self._reask = True
+            self._start_runner(port)
+            self._reconnecting = False
+            self._reconnected.set()
             log.warning("%s: reconnected to %s", self.name, self.config.port)
-            return True
-        return False
-
-    def _fail(self, exc: PortError) -> None:
-        with self._cond:
-            if self._error is None:
-                log.error("%s: port died: %s", self.name, exc)
-            self._error = exc
-            self._alive = False
-            self._cond.notify_all()
-        try:  # the port may still write even if reads fail: stop the motors if we can
-            self._write(codec.encode_base_control(0, 0))
-        except PortError:
-            pass
-
-    def _raise_error(self) -> None:
-        err = self._error
-        if err is not None and not self._reconnecting:
-            raise err
-
-    # ---- protocol core ----------------------------------------------------------
-    def _ingest(self, data: bytes, now: float) -> None:
-        if not data:
             return
-        with self._cond:
-            self._bytes_seen += len(data)
-            before = self._parser.dropped_bytes
-            payloads = self._parser.feed(data)
-            dropped = self._parser.dropped_bytes - before
-            if dropped:
-                log.info("%s: skipped %d bytes of garbage or bad packets (resync)", self.name, dropped)
-            for payload in payloads:
-                self._handle(decode_feedback(payload), now)
-            if payloads:
-                self._cond.notify_all()
+
+    # ---- events from the session (the runner's thread, runner.lock held) --------------
+    def _on_events(self, events: list, now: float) -> None:
+        for ev in events:
+            if isinstance(ev, Feedback):
+                self._handle(ev, now)
 
     def _handle(self, fb: Feedback, now: float) -> None:
         if fb.hardware_version is not None:
@@ -256,22 +230,14 @@ class KobukiBase(DriveBase, Speaker):
             self._fw = fb.firmware_version
         if fb.unique_id is not None:
             self._udid = fb.unique_id
-            self._reask = False
         if fb.controller is not None:
             self._gains = fb.controller
         if fb.core is None:
             return
-        self.packets += 1
-        if not self._alive:
-            if self._last_packet is not None:
-                log.warning("%s: feedback resumed after %.2f s", self.name, now - self._last_packet)
-            if self._reask:
-                self._identity_until = now + self.config.identity_timeout
-            self._alive = True
-        self._last_packet = now
         core = fb.core
-        self._odom.update(core, fb.inertia)
-        self._edges(core, now)
+        with self._lock:
+            self._odom.update(core, fb.inertia)
+            self._edges(core, now)
         oc = core.over_current
         bits = core.bumper, core.cliff, core.wheel_drop
         extra = {"firmware_time_ms": core.timestamp_ms, "buttons": core.buttons, "charger": core.charger_state,
@@ -298,8 +264,6 @@ class KobukiBase(DriveBase, Speaker):
             battery_fraction=models.battery_fraction(volts, charged=core.charger_state.endswith("_charged")),
             motors_enabled=oc == 0, stalled=(bool(oc & OVER_CURRENT_LEFT), bool(oc & OVER_CURRENT_RIGHT)),
             pose_source="odometry", extra=extra)
-        if (self._udid is None or self._reask) and now <= self._identity_until:
-            self._request_identity()
 
     def _edges(self, core, now: float) -> None:
         for kind, attr, table in _EDGES:
@@ -315,88 +279,63 @@ class KobukiBase(DriveBase, Speaker):
                     del self._events[:-100]
                     log.info("%s: %s %s %s", self.name, kind, which, "on" if ev.active else "off")
 
-    def _service(self, now: float) -> None:
-        """Link-loss and command timeouts, and the base-control refresh."""
-        cfg = self.config
-        with self._lock:
-            if self.packets == 0:  # like kobuki_core: say nothing until the base has spoken
-                return
-            if self._alive and self._last_packet is not None and now - self._last_packet > cfg.feedback_timeout:
-                self._alive = False
-                log.warning("%s: no valid feedback for %.2f s (stream frozen or cable loose); commanding stop",
-                            self.name, now - self._last_packet)
-                self._send(0, 0, now)
-                self._reask = True  # re-ask versions when it comes back: it may be another base
-                return
-            if self._nonzero and now - self._last_drive > cfg.command_timeout:
-                log.info("%s: no drive() for %.2f s; commanding stop", self.name, now - self._last_drive)
-                self._send(0, 0, now)
-                return
-            if now - self._last_write >= cfg.refresh_interval:
-                self._send(*self._cmd, now=now)
-
-    def _send(self, speed: int, radius: int, now: float | None = None) -> None:
-        with self._lock:
-            self._cmd = (speed, radius)
-            self._nonzero = speed != 0
-            self._last_write = self.clock.now() if now is None else now
-        self._write(codec.encode_base_control(speed, radius))
-
-    def _write(self, data: bytes) -> None:
-        port = self._port
-        if port is None or port.closed:
-            return
-        with self._wlock:
-            port.write(data)
-
-    def _request_identity(self) -> None:
-        self._write(codec.encode_request_extra(codec.EXTRA_IDENTITY))
-        if self._gains is None:
-            self._write(codec.encode_get_controller_gain())
+    # ---- writes -----------------------------------------------------------------------
+    def _send(self, make: Callable[[float], bytes], key: str | None = None) -> None:
+        """Build bytes from the session (under the runner's lock) and queue them on the runner."""
+        runner = self._runner
+        with runner.lock:
+            data = make(self.clock.now())
+        runner.send(data, key=key)
 
     # ---- DriveBase -------------------------------------------------------------
-    def _check_failed(self) -> None:
-        self._raise_error()
-
     def _drive(self, v: float, w: float) -> None:
-        cfg = self.config  # DriveBase.drive() checked closed, the reader, finiteness and the limits
+        cfg = self.config  # DriveBase.drive() checked closed, the runner, finiteness and the limits
         outer = abs(v) + abs(w) * models.WHEEL_BASE / 2.0
         if outer > cfg.max_speed:  # keep the arc, slow down so no wheel exceeds the limit
             v, w = v * cfg.max_speed / outer, w * cfg.max_speed / outer
         speed, radius = codec.base_control_from_velocity(v, w, models.WHEEL_BASE)
-        if self._opened and not self._alive:  # never move blind: no feedback, no motion
-            speed, radius = 0, 0
-        now = self.clock.now()
-        with self._lock:
-            self._last_drive = now
-        if self._error is not None:  # reconnecting: nothing to write to
+        if self._runner is None or self._reconnecting:  # not open, or nothing to write to
             return
-        try:
-            self._send(speed, radius, now)
-        except PortError as exc:
-            self._fail(exc)
-            raise
+        self._send(lambda now: self.session.drive(speed, radius, now), key="base")  # a stop while no feedback
 
     def stop(self) -> None:
-        try:
-            if self._port is not None and self._error is None:
-                self._send(0, 0)
-        except PortError as exc:
-            self._fail(exc)
+        """Zero speed before anything queued; on a failed runner, straight onto the port if it still writes."""
+        runner = self._runner
+        if runner is None or runner.closed or self._reconnecting:
+            return
+        if runner.failure is not None:
+            self._stop_directly()
+            return
+        with runner.lock:
+            data = self.session.stop(self.clock.now())
+        runner.send_urgent(data, supersedes="base")
 
     def _state_now(self) -> BaseState:
-        self._raise_error()
         return self._state
 
     def wait_until(self, predicate: Callable[[BaseState], bool], timeout: float) -> bool:
         """Block until predicate(newest state) holds or `timeout` s pass (lockstep: pumps the simulation).
 
         For bench commands and tests; the control loop never blocks on it.
+        While reconnecting it keeps waiting (the state is the last one heard).
         """
         self._check_not_closed()
-        ok = self._wait(lambda: predicate(self._state), timeout)
-        self._raise_error()
-        return ok
+        deadline = self.clock.now() + timeout
+        while True:
+            self._check_failed()
+            left = deadline - self.clock.now()
+            if self._reconnecting:
+                if predicate(self._state):
+                    return True
+                if left <= 0:
+                    return False
+                self._reconnected.wait(min(0.05, left))
+                continue
+            try:
+                return self._runner.wait(lambda: predicate(self._state), max(0.0, left))
+            except DeviceFailed:
+                if not self._may_reconnect(self._runner.failure):
+                    raise
 
     def events(self) -> list[KobukiEvent]:
         """Bumper/cliff/wheel-drop/button edges since the last call (newest last, at most 100 kept)."""
@@ -406,8 +345,14 @@ class KobukiBase(DriveBase, Speaker):
 
     @property
     def alive(self) -> bool:
-        """True while valid feedback keeps arriving within `feedback_timeout`."""
-        return self._alive
+        """True while valid feedback keeps arriving within `feedback_timeout` (and the runner is healthy)."""
+        runner = self._runner
+        return runner is not None and runner.failure is None and self.session.alive
+
+    @property
+    def packets(self) -> int:
+        """Feedback packets with core sensor data heard since open()."""
+        return self.session.packets
 
     @property
     def limits(self) -> DriveLimits:
@@ -437,19 +382,23 @@ class KobukiBase(DriveBase, Speaker):
     def play(self, sound: str) -> None:
         """Play a firmware sound sequence by name: on, off, recharge, button, error, cleaning_start, cleaning_end."""
         self._check_not_closed()
-        self._raise_error()
+        self._check_failed()
         seq = codec.SOUND_SEQUENCES.get(sound)
         if seq is None:
             log.warning("%s: no sound %r (have %s); playing 'button'", self.name, sound,
                         ", ".join(codec.SOUND_SEQUENCES))
             seq = codec.SOUND_SEQUENCES["button"]
-        self._write(codec.encode_sound_sequence(seq))
+        self._sound(codec.encode_sound_sequence(seq))
 
     def beep(self, frequency: float, duration: float) -> None:
         """One tone: `frequency` in Hz, `duration` in s (the firmware takes 1..255 ms)."""
         self._check_not_closed()
-        self._raise_error()
-        self._write(codec.encode_sound(frequency, duration))
+        self._check_failed()
+        self._sound(codec.encode_sound(frequency, duration))
+
+    def _sound(self, data: bytes) -> None:
+        if self._runner is not None and not self._reconnecting:
+            self._runner.send(data)
 
 
 Kobuki = KobukiBase  # short alias

@@ -1,69 +1,33 @@
-"""Byte links the MAVLink driver reads and writes: our own `Port` (serial, pty, pyserial URLs) or a
-pymavlink `mavutil` connection for UDP/TCP connection strings.
+"""A pymavlink `mavutil` connection (UDP/TCP connection strings) as a byte stream a runner can drive.
 
-Either way the driver frames and decodes the bytes itself (drivers.mavlink_pwm.codec);
-from mavutil we take only the transport it builds from a connection string
-(`udpin:`, `udpout:`, `tcp:` ...), its raw `recv()`/`write()` and its file
-descriptor, so its globals, its own parser and its print() calls stay out of
-the way (docs style.md, pymavlink lesson).
+Serial ports, ptys and pyserial URLs are plain `drivers.transport.Port`s; for
+`udpin:`, `udpout:`, `tcp:` ... the driver takes from mavutil only the
+transport it builds, its raw `recv()`/`write()` and its file descriptor, so
+its globals, its own parser and its print() calls stay out of the way (docs
+style.md, pymavlink lesson). The driver frames and decodes the bytes itself
+(drivers.mavlink_pwm.codec). `MavutilLink` offers what `drivers.runner`
+uses of a `Port`: `read(n)` bounded by `timeout`, `read_available()`,
+`write()`, `url`, `closed`, `close()`.
 """
 
 from __future__ import annotations
 
 import logging
 import select
-from typing import Protocol
 
 from drivers.errors import PortError
-from drivers.transport import Port
 
 log = logging.getLogger(__name__)
-
-
-class ByteLink(Protocol):
-    url: str
-
-    def read(self, timeout: float) -> bytes:
-        """Bytes that arrive within `timeout` seconds (b"" if none)."""
-        ...
-
-    def read_available(self) -> bytes: ...
-
-    def write(self, data: bytes) -> None: ...
-
-    def close(self) -> None: ...
-
-
-class PortLink:
-    """A `drivers.transport.Port`: the pty in lockstep tests, a serial port on the robot."""
-
-    def __init__(self, port: Port) -> None:
-        self.port = port
-        self.url = port.url
-
-    def read(self, timeout: float) -> bytes:
-        # The port's own timeout bounds the wait (open_port sets 0.1 s); never longer than asked.
-        if self.port.timeout is None or self.port.timeout > timeout:
-            self.port.timeout = timeout
-        return self.port.read(4096)
-
-    def read_available(self) -> bytes:
-        return self.port.read_available()
-
-    def write(self, data: bytes) -> None:
-        self.port.write(data)
-
-    def close(self) -> None:
-        self.port.close()
 
 
 class MavutilLink:
     """A UDP or TCP connection built by `pymavlink.mavutil.mavlink_connection` from a connection string."""
 
-    def __init__(self, url: str, source_system: int, source_component: int) -> None:
+    def __init__(self, url: str, source_system: int, source_component: int, timeout: float = 0.05) -> None:
         from pymavlink import mavutil  # lazy: serial users never import it
 
         self.url = url
+        self.timeout = timeout  # s: the longest read() blocks
         try:
             self.conn = mavutil.mavlink_connection(url, source_system=source_system,
                                                    source_component=source_component,
@@ -77,7 +41,15 @@ class MavutilLink:
     def _fd(self) -> int:
         return self.conn.port.fileno()
 
-    def read(self, timeout: float) -> bytes:
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    def read(self, n: int = 65536) -> bytes:
+        """What arrives within `timeout` s (b"" if nothing; `n` is ignored: a datagram is read whole)."""
+        return self._read(self.timeout)
+
+    def _read(self, timeout: float) -> bytes:
         if self._closed:
             raise PortError(f"{self.url}: link closed")
         try:
@@ -97,7 +69,7 @@ class MavutilLink:
     def read_available(self) -> bytes:
         out = b""
         while True:
-            chunk = self.read(0.0)
+            chunk = self._read(0.0)
             if not chunk:
                 return out
             out += chunk

@@ -6,6 +6,7 @@ from drivers.clock import SimClock
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.kobuki.firmware import KobukiFakeOptions, make_fake
 from fakes.runner import LockstepLink
@@ -23,7 +24,7 @@ class Rig:
         self.link = LockstepLink(self.fake, self.pair)
         self.port = self.pair.open_driver_port(115200, timeout=0)
         self.config = KobukiConfig(port=self.pair.slave_path, **config)
-        self.driver = Kobuki(self.config, self.clock, port=self.port, pump=self.pump)
+        self.driver = Kobuki(self.config, self.clock, port=self.port, runner=lockstep(self.pump))
         self.frozen = False  # True: the fake stops being serviced (device hung)
 
     def pump(self) -> None:

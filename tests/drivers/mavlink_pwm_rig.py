@@ -8,6 +8,7 @@ from drivers.clock import SimClock
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 from fakes.kinematics import EmptyWorld
 from fakes.mavlink_pwm.firmware import FakeBoardConfig, make_fake
 from fakes.runner import LockstepLink
@@ -30,7 +31,7 @@ class Rig:
         self.core = make_fake(self.world, board or FakeBoardConfig())
         self.link = LockstepLink(self.core, self.pair)
         self.port = self.pair.open_driver_port(baudrate=cfg.baud, timeout=0.05)
-        self.driver = MavlinkPwmBase(cfg, self.clock, port=self.port, pump=self.pump)
+        self.driver = MavlinkPwmBase(cfg, self.clock, port=self.port, runner=lockstep(self.pump))
         self.silent = False  # when True the board's bytes are thrown away (a board that went quiet)
 
     def pump(self) -> None:

@@ -8,10 +8,11 @@ import random
 import pytest
 
 from drivers.clock import SimClock
-from drivers.errors import DeviceTimeout, PortError, ProtocolError
+from drivers.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 from fakes.kobuki.firmware import KobukiFakeOptions
 from kobuki_rig import Rig
 
@@ -45,17 +46,18 @@ class Mangle:
         return mangled
 
 
-def test_pty_closed_mid_run_raises_port_error_from_every_call():
+def test_pty_closed_mid_run_raises_device_failed_from_every_call():
     with Rig() as rig:
         rig.driver.drive(0.3, 0.0)
         rig.run(0.2)
         rig.link.hang_up()
-        with pytest.raises(PortError, match="cable"):
-            rig.run(0.1)
-        with pytest.raises(PortError):
+        rig.run(0.1)  # the runner records the dead port; the next call reports it
+        with pytest.raises(DeviceFailed, match="kobuki.*cable") as info:
             rig.driver.state()
-        with pytest.raises(PortError):
+        assert isinstance(info.value.cause, PortError)
+        with pytest.raises(DeviceFailed, match="kobuki"):
             rig.driver.drive(0.1, 0.0)
+        assert not rig.driver.alive
         rig.driver.close()  # never raises for a dead device
 
 
@@ -69,7 +71,7 @@ def _silent_driver(pair, feed=None, **cfg):
             pair.write(feed())
         pair.settle()
 
-    return Kobuki(KobukiConfig(port=pair.slave_path, open_timeout=0.5, **cfg), clock, port=port, pump=pump), clock
+    return Kobuki(KobukiConfig(port=pair.slave_path, open_timeout=0.5, **cfg), clock, port=port, runner=lockstep(pump)), clock
 
 
 def test_device_that_never_streams_times_out_with_a_clear_message():
@@ -93,7 +95,7 @@ def test_baud_mismatch_garbage_is_named():
 def test_random_bytes_and_truncated_packets_are_skipped_with_a_logged_resync(mode, caplog):
     rig = Rig()
     rig.link.core = Mangle(rig.fake, mode, t_on=0.3)
-    caplog.set_level(logging.INFO, logger="drivers.kobuki.driver")
+    caplog.set_level(logging.INFO, logger="drivers.kobuki")
     with rig:
         rig.run(2.0, lambda now: rig.driver.drive(0.3, 0.0))
         st = rig.driver.state()
@@ -104,7 +106,7 @@ def test_random_bytes_and_truncated_packets_are_skipped_with_a_logged_resync(mod
 
 
 def test_frozen_stream_stops_the_motors_and_recovers(caplog):
-    caplog.set_level(logging.INFO, logger="drivers.kobuki.driver")
+    caplog.set_level(logging.INFO, logger="drivers.kobuki")
     with Rig(options=KobukiFakeOptions(watchdog=None), feedback_timeout=0.2) as rig:
         rig.run(0.5, lambda now: rig.driver.drive(0.3, 0.0))
         assert rig.world.body.v == pytest.approx(0.3, abs=0.01)

@@ -8,7 +8,7 @@ import threading
 import pytest
 
 from drivers.clock import RealClock
-from drivers.errors import PortError
+from drivers.errors import DeviceFailed, PortError
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from fakes.kobuki import serve
@@ -26,7 +26,7 @@ def test_reader_thread_drives_the_fake_on_a_pty_and_sees_the_pty_close():
         drv = Kobuki(KobukiConfig(port=server.address, open_timeout=3.0), RealClock())
         drv.open()
         assert drv.info.firmware == "1.2.0"
-        assert drv._thread is not None and drv._thread.is_alive()
+        assert drv._runner is not None and drv._runner.failure is None
         t_open = drv.state().timestamp
 
         def moving(st):
@@ -37,12 +37,13 @@ def test_reader_thread_drives_the_fake_on_a_pty_and_sees_the_pty_close():
         assert drv.state().timestamp > t_open
         server.stop()  # the cable is pulled: the pty goes away
         tick = threading.Event()  # never set: its timed wait paces the polling below
-        with pytest.raises(PortError):
+        with pytest.raises(DeviceFailed, match="kobuki") as info:
             for _ in range(300):  # the reader thread notices within its read timeout (bounded: 3 s)
                 drv.state()
                 tick.wait(0.01)
+        assert isinstance(info.value.cause, PortError)
         drv.close()
-        assert not drv._thread.is_alive()
+        assert drv._runner.closed
     finally:
         server.stop()
 
@@ -58,7 +59,7 @@ def test_tcp_fake_reconnect_after_the_server_restarts():
         drv.open()
         first = drv.state().timestamp
         server.stop()
-        assert drv.wait_until(lambda st: not drv.alive or drv._error is not None, timeout=3.0)
+        assert drv.wait_until(lambda st: not drv.alive, timeout=3.0)
         server = _server("--tcp", str(port)).start()
         assert drv.wait_until(lambda st: drv.alive and st.timestamp > first + 0.3, timeout=5.0)
         drv.drive(0.1, 0.0)  # works again
@@ -76,7 +77,7 @@ def test_reader_thread_silent_device_times_out_and_sends_nothing():
         with pytest.raises(DeviceTimeout, match="no feedback"):
             drv.open()
         assert pair.read() == b""
-        assert drv._thread is not None and not drv._thread.is_alive()
+        assert drv._runner is not None and drv._runner.closed
 
 
 def test_open_can_be_retried_once_the_base_is_switched_on():

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from drivers.errors import ConfigError, DeviceError, DeviceTimeout, PortError
+from drivers.errors import ConfigError, DeviceError, DeviceFailed, DeviceTimeout, PortError
 from drivers.mavlink_pwm.config import ChannelCalibration, MavlinkPwmConfig, RangeMount
 from drivers.schema import load
 from fakes.kinematics import EmptyWorld
@@ -224,15 +224,17 @@ def test_close_sends_neutral_then_disarms(rigs):
         r.driver.drive(0.1, 0.0)
 
 
-def test_pulled_cable_is_reported_from_poll_and_drive(rigs):
+def test_pulled_cable_is_reported_from_state_and_drive(rigs):
     r = rigs()
     r.driver.open()
     r.link.hang_up()
-    with pytest.raises(PortError):
+    with pytest.raises(DeviceFailed, match="mavlink-pwm.*cable") as info:
         for _ in range(50):
             r.clock.advance(r.dt)
-            r.driver.poll(r.clock.now())
-    with pytest.raises(PortError):
+            r.driver.poll(r.clock.now())  # the runner records the dead port; state() reports it
+            r.driver.state()
+    assert isinstance(info.value.cause, PortError)
+    with pytest.raises(DeviceFailed):
         r.driver.drive(0.1, 0.0)
     r.driver.close()  # never raises for a dead device
 

@@ -13,6 +13,7 @@ from drivers.clock import SimClock
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from drivers.pty_pair import PtyPair
+from drivers.runner import lockstep
 
 TRACE = Path(__file__).resolve().parents[1] / "data" / "traces" / "mavlink" / "ardurover-skid-sitl-session.jsonl"
 
@@ -61,7 +62,7 @@ def test_driver_reads_a_real_boards_session():
         pair.settle()
 
     cfg = MavlinkPwmConfig(port="(replay)", arm=False, mode=None, stream_rate_hz=0, heartbeat_timeout=3.0)
-    drv = MavlinkPwmBase(cfg, clock, port=port, pump=pump)
+    drv = MavlinkPwmBase(cfg, clock, port=port, runner=lockstep(pump))
     drv.open()
     # It waited for the board to leave INITIALISING (custom_mode 16) before calling it ready.
     first_ready = next(e["t"] for e in events if e["msg"] == "HEARTBEAT" and e["fields"]["custom_mode"] != 16)
@@ -116,7 +117,7 @@ def test_a_mavlink1_board_is_answered_in_mavlink1():
         pair.settle()
 
     cfg = MavlinkPwmConfig(port="(v1)", arm=False, mode=None, stream_rate_hz=0)
-    drv = MavlinkPwmBase(cfg, clock, port=port, pump=pump)
+    drv = MavlinkPwmBase(cfg, clock, port=port, runner=lockstep(pump))
     drv.open()
     before = len(sent)
     drv.drive(0.2, 0.0)
