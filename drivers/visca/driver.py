@@ -19,7 +19,7 @@ from collections import deque
 from typing import Callable
 
 from drivers.clock import Clock
-from drivers.errors import DeviceError, DeviceTimeout, PortError
+from drivers.errors import DeviceError, DeviceFailed, DeviceTimeout, PortError
 from drivers.interfaces import PanTilt
 from drivers.transport import open_port
 from drivers.types import DeviceInfo, PanTiltLimits, PanTiltState
@@ -55,6 +55,7 @@ class ViscaPanTilt(PanTilt):
         self._zoom_units = 0
         self._info = DeviceInfo(kind="pantilt", model=config.model, port=config.port)
         self._dead: PortError | None = None
+        self._failure: tuple[BaseException, str] | None = None  # any other exception of the I/O, and where
         self._thread: threading.Thread | None = None
         self._stop_evt = threading.Event()
         self._next_pt_inq = 0.0
@@ -193,6 +194,10 @@ class ViscaPanTilt(PanTilt):
                     log.error("%s: port died: %s", self.name, exc)
                     self._dead = exc
                 return
+            except Exception as exc:  # noqa: BLE001 - never die silently: recorded, re-raised by the next call
+                if not self._stop_evt.is_set():
+                    self._fail(exc, "reader thread")
+                return
 
     def poll(self, now: float) -> None:
         """Lockstep: drain the port, update state, send due inquiries and queued commands."""
@@ -203,11 +208,31 @@ class ViscaPanTilt(PanTilt):
         except PortError as exc:
             self._dead = exc
             raise
+        except Exception as exc:  # noqa: BLE001 - recorded, so every later call reports it too
+            self._fail(exc, "poll")
+            self._raise_failure()
+
+    def _fail(self, exc: BaseException, where: str) -> None:
+        """Record a failure of the I/O that is not a dead port, and stop the head while the port still writes."""
+        if self._failure is not None:
+            return
+        self._failure = (exc, where)
+        log.error("%s: %s failed on %s: %r; stopping the head", self.name, where, self.config.port, exc)
+        try:
+            self._write_stop()
+        except Exception as err:  # noqa: BLE001 - the port may be part of what failed
+            log.warning("%s: could not send stop after the failure: %s", self.name, err)
+
+    def _raise_failure(self) -> None:
+        if self._failure is not None:
+            exc, where = self._failure
+            raise DeviceFailed.of(self.name, exc, f"{where} on {self.config.port}")
 
     def _check(self) -> None:
         self._check_not_closed()
         if self._dead is not None:
             raise self._dead
+        self._raise_failure()
         if self._session is None:
             raise DeviceError(f"{self.name}: not open; call open() first")
         errs = self._session.take_errors()
@@ -269,6 +294,7 @@ class ViscaPanTilt(PanTilt):
     def position(self) -> PanTiltState:
         if self._dead is not None:
             raise self._dead
+        self._raise_failure()
         return self._state
 
     def position_at(self, t: float) -> PanTiltState:
@@ -280,6 +306,7 @@ class ViscaPanTilt(PanTilt):
         """
         if self._dead is not None:
             raise self._dead
+        self._raise_failure()
         with self._lock:
             hist = list(self._history)
         if not hist or t >= hist[-1].timestamp:
@@ -378,6 +405,12 @@ class ViscaPanTilt(PanTilt):
         """Stop pan/tilt (and zoom if it is moving). Safe half-open; never raises for a dead device."""
         if self.closed or self._session is None or self._dead is not None:
             return
+        if self._failure is not None:  # the I/O failed: straight onto the port, no session rules
+            try:
+                self._write_stop()
+            except Exception as exc:  # noqa: BLE001 - never raises for a dead device
+                log.warning("%s: stop: %s", self.name, exc)
+            return
         addr = self._session.address
         try:
             self._last_drive, self._last_move = ("stop",), None
@@ -414,20 +447,23 @@ class ViscaPanTilt(PanTilt):
         """Cancel what runs and stop, written straight to the port (no waiting for answers), then release."""
         try:
             if self._session is not None and self._dead is None and self._port is not None:
-                s, addr = self._session, self._session.address
-                stop = [codec.if_clear(addr), codec.pan_tilt_stop(addr), codec.zoom_stop(addr)]
-                kinds = ["setting", "command", "command"]
-                with self._lock:
-                    for pkt, kind in zip(stop, kinds):
-                        if self.ip:
-                            s.seq = 0 if s.seq >= codec.SEQ_MAX else s.seq + 1
-                            pkt = codec.ip_encode(codec.PT_SETTING if kind == "setting" else codec.PT_COMMAND,
-                                                  s.seq, pkt)
-                        self._port.write(pkt)
-        except (PortError, OSError) as exc:
+                self._write_stop()
+        except Exception as exc:  # noqa: BLE001 - close never raises for a dead device
             log.warning("%s: could not send stop on close: %s", self.name, exc)
         finally:
             self._release()
+
+    def _write_stop(self) -> None:
+        """IF_Clear, pan-tilt stop and zoom stop, written straight to the port (no waiting for answers)."""
+        s, addr = self._session, self._session.address
+        stop = [codec.if_clear(addr), codec.pan_tilt_stop(addr), codec.zoom_stop(addr)]
+        kinds = ["setting", "command", "command"]
+        with self._lock:
+            for pkt, kind in zip(stop, kinds):
+                if self.ip:
+                    s.seq = 0 if s.seq >= codec.SEQ_MAX else s.seq + 1
+                    pkt = codec.ip_encode(codec.PT_SETTING if kind == "setting" else codec.PT_COMMAND, s.seq, pkt)
+                self._port.write(pkt)
 
 
 ViscaCamera = ViscaPanTilt  # the name a camera person looks for
