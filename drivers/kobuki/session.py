@@ -207,10 +207,6 @@ class KobukiSession:
         self.identity_until = now + self.identity_timeout
         self.reask = True
 
-    @property
-    def dropped_bytes(self) -> int:
-        return self._parser.dropped_bytes
-
     # ---- internals ---------------------------------------------------------------------
     def _command_bytes(self, speed: int, radius: int, now: float) -> bytes:
         self.command = (speed, radius)

@@ -281,10 +281,6 @@ class MavlinkPwmSession:
         return self.codec.command_long_bytes(self.target, self.config.target_component,
                                              models.CMD_COMPONENT_ARM_DISARM, (0.0,))
 
-    def fail(self, error: DeviceError, now: float) -> None:
-        """Record a failure from outside (a dead port): neutral is queued in case the port still writes."""
-        self._fail(error, now)
-
     # ---- the handshake -----------------------------------------------------------------
     def _handshake(self) -> _Script:
         cfg = self.config

@@ -148,7 +148,7 @@ def test_stop_returns_neutral_for_an_urgent_write_and_refreshes_it():
     assert b.board.outputs[2] == 1500
 
 
-def _heartbeats(s: MavlinkPwmSession, events) -> int:
+def _heartbeats(events) -> int:
     return sum(1 for e in events if hasattr(e, "get_type") and e.get_type() == "HEARTBEAT")
 
 
@@ -161,7 +161,7 @@ def test_any_chunking_and_leading_garbage_give_the_same_messages(cuts, junk):
     b.run(3.0)
     stream = bytes(b.wire)
     whole = MavlinkPwmSession(b.config)
-    want = _heartbeats(whole, whole.feed(stream, 0.0))
+    want = _heartbeats(whole.feed(stream, 0.0))
     s = MavlinkPwmSession(b.config)
     data = junk.replace(b"\xfd", b"\x00").replace(b"\xfe", b"\x00") + stream
     events, i, k = [], 0, 0
@@ -169,4 +169,4 @@ def test_any_chunking_and_leading_garbage_give_the_same_messages(cuts, junk):
         n = cuts[k % len(cuts)]
         events += s.feed(data[i:i + n], 0.0)
         i, k = i + n, k + 1
-    assert want >= 3 and _heartbeats(s, events) == want
+    assert want >= 3 and _heartbeats(events) == want
