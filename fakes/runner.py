@@ -66,16 +66,23 @@ class RealTimeServer:
     """Serve one core at a time in real time on a pty, a TCP port or a UDP port, in a thread.
 
     `core_factory()` builds a fresh core per TCP connection (a robot
-    controller resets its session when the client reconnects). Listeners
-    bind to 127.0.0.1 unless told otherwise.
+    controller resets its session when the client reconnects), unless
+    `shared` is set: then one core serves every TCP client, several at once,
+    as a network camera keeps its head, zoom and power whoever connects. A
+    shared core that tracks its clients (`feed_from` / `poll_to`, as for UDP)
+    gets each client's bytes tagged with its address and its replies go to
+    that client only; replies it addresses to no one go to every client.
+    Listeners bind to 127.0.0.1 unless told otherwise.
     """
 
     def __init__(self, core_factory: Callable[[], FirmwareCore], *, tcp: int | None = None,
                  udp: int | None = None, pty: bool = False, host: str = "127.0.0.1",
-                 clock: Clock | None = None, tick: float = 0.002) -> None:
+                 clock: Clock | None = None, tick: float = 0.002, shared: bool = False) -> None:
         if sum(x is not None and x is not False for x in (tcp, udp, pty or None)) != 1:
             raise ValueError("RealTimeServer: give exactly one of tcp=, udp= or pty=True")
         self.core_factory = core_factory
+        self.shared = shared
+        self.core: FirmwareCore | None = None  # the shared core, once serving
         self.clock = clock or RealClock()
         self.tick = tick
         self._stop = threading.Event()
@@ -89,7 +96,7 @@ class RealTimeServer:
             self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             self.sock.bind((host, tcp))
-            self.sock.listen(1)
+            self.sock.listen(8 if shared else 1)
         else:
             self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self.sock.bind((host, udp))
@@ -124,6 +131,8 @@ class RealTimeServer:
         try:
             if self.kind == "pty":
                 self._serve_pty()
+            elif self.kind == "tcp" and self.shared:
+                self._serve_tcp_shared()
             elif self.kind == "tcp":
                 self._serve_tcp()
             else:
@@ -172,6 +181,60 @@ class RealTimeServer:
             finally:
                 conn.close()
                 log.info("client disconnected")
+
+    def _serve_tcp_shared(self) -> None:
+        """One core, any number of TCP clients at once; a client that hangs up leaves the core as it was."""
+        core = self.core = self.core_factory()
+        addressed = hasattr(core, "feed_from") and hasattr(core, "poll_to")
+        clients: dict[socket.socket, tuple] = {}
+
+        def drop(conn: socket.socket, why: str) -> None:
+            peer = clients.pop(conn, None)
+            conn.close()
+            if peer is not None:
+                log.info("client %s:%s disconnected (%s)", peer[0], peer[1], why)
+                forget = getattr(core, "forget", None)
+                if callable(forget):
+                    forget(peer)
+
+        try:
+            while not self._stop.is_set():
+                r, _, _ = select.select([self.sock, *clients], [], [], self.tick)
+                now = self.clock.now()
+                for s in r:
+                    if s is self.sock:
+                        conn, peer = self.sock.accept()
+                        conn.setblocking(False)
+                        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                        clients[conn] = peer
+                        log.info("client connected from %s:%s (%d connected)", peer[0], peer[1], len(clients))
+                        continue
+                    try:
+                        data = s.recv(65536)
+                    except (BlockingIOError, InterruptedError):
+                        continue
+                    except OSError as exc:
+                        drop(s, str(exc))
+                        continue
+                    if not data:
+                        drop(s, "hung up")
+                        continue
+                    if addressed:
+                        core.feed_from(data, now, clients[s])
+                    else:
+                        core.feed(data, now)
+                packets = core.poll_to(now) if addressed else [(p, None) for p in core.poll(now)]
+                by_peer = {peer: conn for conn, peer in clients.items()}
+                for packet, peer in packets:
+                    targets = list(clients) if peer is None else [by_peer[peer]] if peer in by_peer else []
+                    for conn in targets:
+                        try:
+                            conn.sendall(packet)
+                        except OSError as exc:
+                            drop(conn, str(exc))
+        finally:
+            for conn in list(clients):
+                drop(conn, "server stopped")
 
     def _serve_udp(self) -> None:
         """Datagrams in, datagrams out. A core that tracks its clients (VISCA over IP answers each

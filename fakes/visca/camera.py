@@ -102,6 +102,13 @@ class FakeCamera:
         self.address = address          # None until AddressSet where the link needs it
         self.powered = self.opt.powered
         self.pan, self.tilt, self.zoom = Axis(), Axis(), Axis()
+        self.focus = Axis(pos=float(self.model.focus_range[0]))
+        self.auto_focus = True
+        self.one_push_focus = 0       # one-push AF triggers taken (tests)
+        # Pan-tiltLimitSet corners (section 5): None = no limit set, the mechanical range applies.
+        self.limit_up_right: tuple[int, int] | None = None
+        self.limit_down_left: tuple[int, int] | None = None
+        self.settings = dict(self.model.settings)  # WB, AE, iris, gain, ... as inquiries report them
         self.sockets: dict[int, Job | None] = {1: None, 2: None}
         self.received: list[Received] = []
         self._out: list[tuple[float, int, bytes, Any]] = []
@@ -131,13 +138,15 @@ class FakeCamera:
             self._t = now
         dt, self._t = max(0.0, now - self._t), now
         m = self.model
-        self.pan.step(dt, *m.pan_range)
-        self.tilt.step(dt, *m.tilt_range)
+        self.pan.step(dt, *self.pan_range)
+        self.tilt.step(dt, *self.tilt_range)
         self.zoom.step(dt, 0, m.zoom_max)
+        self.focus.step(dt, *m.focus_range)
         for s, job in self.sockets.items():
             if job is None:
                 continue
             finished = (job.kind == "quick" and now >= job.until
+                        or job.kind == "focus" and self.focus.target is None
                         or job.kind == "pt" and not (self.pan.target is not None or self.tilt.target is not None)
                         or job.kind == "zoom" and self.zoom.target is None)
             if finished:
@@ -147,6 +156,25 @@ class FakeCamera:
             self.head.tilt = math.radians(self.tilt.pos / m.tilt_per_deg)
             self.head.zoom = self.zoom.pos / m.zoom_max
             self.head.moving = self.pan.moving or self.tilt.moving
+
+    @property
+    def pan_range(self) -> tuple[int, int]:
+        """Where pan may go: the mechanical range, narrowed by LimitSet corners (section 12.5)."""
+        lo, hi = self.model.pan_range
+        if self.limit_down_left is not None:
+            lo = max(lo, self.limit_down_left[0])
+        if self.limit_up_right is not None:
+            hi = min(hi, self.limit_up_right[0])
+        return lo, max(lo, hi)
+
+    @property
+    def tilt_range(self) -> tuple[int, int]:
+        lo, hi = self.model.tilt_range
+        if self.limit_down_left is not None:
+            lo = max(lo, self.limit_down_left[1])
+        if self.limit_up_right is not None:
+            hi = min(hi, self.limit_up_right[1])
+        return lo, max(lo, hi)
 
     def _complete(self, s: int, at: float) -> None:
         job = self.sockets[s]
@@ -165,7 +193,7 @@ class FakeCamera:
     def _clear(self, now: float) -> None:
         """IF_Clear: empty both sockets, cancel what runs (section 3.3)."""
         self.sockets = {1: None, 2: None}
-        for axis in (self.pan, self.tilt, self.zoom):
+        for axis in (self.pan, self.tilt, self.zoom, self.focus):
             axis.target, axis.rate = None, 0.0
 
     # ---- packets in ------------------------------------------------------------------
@@ -230,6 +258,8 @@ class FakeCamera:
                 axis.target, axis.rate = None, 0.0
         elif job.kind == "zoom":
             self.zoom.target, self.zoom.rate = None, 0.0
+        elif job.kind == "focus":
+            self.focus.target, self.focus.rate = None, 0.0
         self._reply(at, bytes((0x60 | s, 0x04)), tag)
 
     def _inquiry(self, msg: bytes, now: float, at: float, tag: Any, packet: bytes) -> None:
@@ -239,12 +269,25 @@ class FakeCamera:
             + m.rom.to_bytes(2, "big") + b"\x02",
             b"\x09\x04\x00": lambda: b"\x02" if self.powered else b"\x03",
             b"\x09\x04\x47": lambda: _nib(round(self.zoom.pos)),
-            b"\x09\x04\x48": lambda: _nib(0x1000),
-            b"\x09\x04\x38": lambda: b"\x02",
+            b"\x09\x04\x48": lambda: _nib(round(self.focus.pos)),
+            b"\x09\x04\x38": lambda: b"\x02" if self.auto_focus else b"\x03",
             b"\x09\x06\x10": lambda: b"\x00\x00",
             b"\x09\x06\x11": lambda: bytes((m.max_pan_byte, m.max_tilt_byte)),
             b"\x09\x06\x12": lambda: _nib(round(self.pan.pos)) + _nib(round(self.tilt.pos)),
             b"\x09\x06\x23": lambda: b"\x00",
+            # Camera inquiries an EVI-D100 answers [libvisca `libvisca.h` codes, `libvisca.c` VISCA_get_*
+            # reply layouts]: one status byte, or a nibble-split value.
+            b"\x09\x04\x22": lambda: _nib(self.settings["id"]),                     # camera ID, 4 nibbles
+            b"\x09\x04\x35": lambda: bytes((self.settings["wb_mode"],)),            # WB mode
+            b"\x09\x04\x39": lambda: bytes((self.settings["ae_mode"],)),            # AE mode
+            b"\x09\x04\x4b": lambda: b"\x00\x00" + _nib(self.settings["iris"], 2),  # iris position
+            b"\x09\x04\x4c": lambda: b"\x00\x00" + _nib(self.settings["gain"], 2),  # gain position
+            b"\x09\x04\x4a": lambda: b"\x00\x00" + _nib(self.settings["shutter"], 2),  # shutter position
+            b"\x09\x04\x3f": lambda: bytes((self.settings["memory"],)),             # last preset recalled
+            b"\x09\x04\x17": lambda: bytes((self.settings["keylock"],)),            # 00 off, 02 on
+            b"\x09\x04\x33": lambda: bytes((self.settings["backlight"],)),          # 02 on, 03 off
+            b"\x09\x06\x06": lambda: bytes((self.settings["datascreen"],)),         # 02 on, 03 off
+            b"\x09\x04\x06": lambda: bytes((self.settings["digital_zoom"],)),       # 02 on, 03 off
         }
         fn = answers.get(bytes(msg))
         self._record(now, "inquiry " + msg.hex(" ") if fn else "unknown inquiry", packet)
@@ -267,12 +310,18 @@ class FakeCamera:
         s = free[0]
         self._reply(at, bytes((0x40 | s,)), tag)
         name, kind, run = action
-        if kind == "pt" and not self.powered:
-            self._reply(at, bytes((0x60 | s, 0x41)), tag)  # section 7: not executable in standby
+        if kind in ("pt", "drive", "limit") and not self.powered:
+            # section 7: Pan-tiltDrive, Absolute, Relative, Home, Reset and LimitSet are not accepted in standby
+            self._reply(at, bytes((0x60 | s, 0x41)), tag)
             return
-        self._cancel_motion(kind if kind != "drive" else "pt", at, supersede=True)
+        if kind in ("focus", "focus-rate") and self.auto_focus:
+            self._reply(at, bytes((0x60 | s, 0x41)), tag)  # section 8: manual focus while AF is on
+            return
+        moving = {"drive": "pt", "limit": None, "focus-rate": "focus"}.get(kind, kind)
+        if moving is not None:  # a new move of the same mechanism supersedes the running one
+            self._cancel_motion(moving, at, supersede=True)
         run()
-        job_kind = "quick" if kind in ("drive", "quick") else kind
+        job_kind = "quick" if kind in ("drive", "quick", "limit", "focus-rate") else kind
         self.sockets[s] = Job(job_kind, tag, at + FIELD_S if job_kind == "quick" else math.inf, start=at)
         if job_kind != "quick":
             self.advance(now)
@@ -298,6 +347,17 @@ class FakeCamera:
                 rel = sub == b"\x03"
                 return ("RelativePosition" if rel else "AbsolutePosition", "pt",
                         lambda: self._goto(p, t, m.pan_table[vv - 1], m.tilt_table[ww - 1], rel))
+            if sub == b"\x07" and len(args) == 10 and args[0] in (0, 1) and args[1] in (0, 1) \
+                    and all(b < 0x10 for b in args[2:]):
+                corner = "up_right" if args[1] == 1 else "down_left"
+                if args[0] == 1:  # LimitClear carries 7FFF 7FFF (section 5)
+                    if args[2:] != b"\x07\x0f\x0f\x0f\x07\x0f\x0f\x0f":
+                        return None
+                    return ("LimitClear", "limit", lambda: setattr(self, "limit_" + corner, None))
+                p, t = _unnib(args[2:6]), _unnib(args[6:10])
+                return ("LimitSet", "limit", lambda: self._limit(corner, p, t))
+            if sub == b"\x06" and len(args) == 1 and args[0] in (2, 3, 0x10):  # DataScreen on/off/toggle
+                return ("DataScreen", "quick", lambda: self._toggle("datascreen", args[0]))
             if sub in (b"\x04", b"\x05") and not args:  # Home, Reset: the camera's own (top) speed
                 return ("Home" if sub == b"\x04" else "Reset", "pt",
                         lambda: self._goto(0, 0, m.pan_table[-1], m.tilt_table[-1], False))
@@ -318,7 +378,72 @@ class FakeCamera:
                 return ("Zoom direct", "zoom", lambda: self._zoom_to(z))
             if sub == b"\x00" and len(args) == 1 and args[0] in (2, 3):
                 return ("Power", "quick", lambda: setattr(self, "powered", args[0] == 2))
+            return self._decode_camera(sub, args)
         return None
+
+    def _decode_camera(self, sub: bytes, args: bytes):
+        """Focus (section 8) and the on/off camera settings whose state the inquiries report."""
+        m = self.model
+        lo, hi = m.focus_range
+        if sub == b"\x08" and len(args) == 1:
+            a = args[0]
+            if a == 0:
+                return ("Focus stop", "focus-rate", lambda: self._focus_rate(0, 0))
+            if a in (2, 3):  # far / near at the standard speed
+                return ("Focus", "focus-rate", lambda: self._focus_rate(-1 if a == 2 else 1, ZOOM_STANDARD_SPEED))
+            if a >> 4 in (2, 3) and a & 0xF <= 7:
+                return ("Focus variable", "focus-rate", lambda: self._focus_rate(-1 if a >> 4 == 2 else 1, a & 0xF))
+            return None
+        if sub == b"\x48" and len(args) == 4 and all(b < 0x10 for b in args):
+            f = _unnib(args, signed=False)
+            if not lo <= f <= hi:
+                return None  # outside the model's focus range: illegal parameter
+            return ("Focus direct", "focus", lambda: self._focus_to(f))
+        if sub == b"\x38" and len(args) == 1 and args[0] in (2, 3, 0x10):
+            mode = {2: True, 3: False, 0x10: None}[args[0]]
+            return ("Focus mode", "quick", lambda: self._set_auto_focus(mode))
+        if sub == b"\x18" and args == b"\x01":
+            return ("Focus one push", "quick", self._one_push)
+        if sub == b"\x06" and len(args) == 1 and args[0] in (2, 3):  # digital zoom on/off
+            return ("Digital zoom", "quick", lambda: self._toggle("digital_zoom", args[0]))
+        if sub == b"\x33" and len(args) == 1 and args[0] in (2, 3):  # backlight compensation on/off
+            return ("Backlight", "quick", lambda: self._toggle("backlight", args[0]))
+        if sub == b"\x35" and len(args) == 1 and args[0] in (0, 1, 2, 3, 5):  # WB auto/indoor/outdoor/one push/manual
+            return ("WB mode", "quick", lambda: self.settings.__setitem__("wb_mode", args[0]))
+        if sub == b"\x39" and len(args) == 1 and args[0] in (0, 3, 0x0A, 0x0B, 0x0D):  # AE modes
+            return ("AE mode", "quick", lambda: self.settings.__setitem__("ae_mode", args[0]))
+        return None
+
+    def _toggle(self, key: str, arg: int) -> None:
+        if arg == 0x10:
+            arg = 3 if self.settings[key] == 2 else 2
+        self.settings[key] = arg
+
+    def _limit(self, corner: str, p: int, t: int) -> None:
+        m = self.model
+        p = min(m.pan_range[1], max(m.pan_range[0], p))
+        t = min(m.tilt_range[1], max(m.tilt_range[0], t))
+        setattr(self, "limit_" + corner, (p, t))
+
+    def _set_auto_focus(self, mode: bool | None) -> None:
+        self.auto_focus = (not self.auto_focus) if mode is None else mode
+        if self.auto_focus:
+            self.focus.target, self.focus.rate = None, 0.0
+
+    def _one_push(self) -> None:
+        """One-push AF: focus once and stay in the current mode (the fake has no scene, so it lands at infinity)."""
+        self.one_push_focus += 1
+        self._focus_to(self.model.focus_range[0])
+
+    def _focus_rate(self, sign: int, p: int) -> None:
+        lo, hi = self.model.focus_range
+        self.focus.target = None
+        self.focus.rate = sign * (hi - lo) / ZOOM_FULL_RANGE_S[p]
+
+    def _focus_to(self, f: int) -> None:
+        lo, hi = self.model.focus_range
+        self.focus.target = float(min(hi, max(lo, f)))
+        self.focus.rate = (hi - lo) / ZOOM_FULL_RANGE_S[7]
 
     def _drive(self, pan_v: float, tilt_v: float) -> None:
         self.pan.target, self.pan.rate = None, pan_v
@@ -328,8 +453,9 @@ class FakeCamera:
         m = self.model
         if relative:
             p, t = round(self.pan.pos) + p, round(self.tilt.pos) + t
-        p = min(m.pan_range[1], max(m.pan_range[0], p))   # section 12.5: clamp to the range
-        t = min(m.tilt_range[1], max(m.tilt_range[0], t))
+        (plo, phi), (tlo, thi) = self.pan_range, self.tilt_range
+        p = min(phi, max(plo, p))   # section 12.5: clamp to the range, or to the LimitSet corners
+        t = min(thi, max(tlo, t))
         self.pan.target, self.pan.rate = float(p), pan_dps * m.pan_per_deg
         self.tilt.target, self.tilt.rate = float(t), tilt_dps * m.tilt_per_deg
 

@@ -23,35 +23,51 @@ _COMMAND, _INQUIRY, _REPLY, _SETTING, _CONTROL, _CONTROL_REPLY = 0x0100, 0x0110,
 
 
 class SerialViscaFirmware:
-    """A camera on RS-232 (or raw VISCA on TCP, PTZOptics style): split on FF, answer each packet."""
+    """A camera on RS-232 (or raw VISCA on TCP, PTZOptics style): split on FF, answer each packet.
+
+    On TCP several clients may talk to the one camera at once
+    (`feed_from` / `poll_to`): each has its own framing buffer, and each
+    reply goes back to the client whose packet it answers.
+    """
 
     def __init__(self, camera: FakeCamera) -> None:
         self.camera = camera
-        self._buf = bytearray()
+        self._bufs: dict[Any, bytearray] = {}
 
     @property
     def received(self):
         return self.camera.received
 
     def feed(self, data: bytes, now: float) -> None:
-        self._buf.extend(data)
+        self.feed_from(data, now, None)
+
+    def feed_from(self, data: bytes, now: float, peer: Any) -> None:
+        buf = self._bufs.setdefault(peer, bytearray())
+        buf.extend(data)
         while True:
-            end = self._buf.find(0xFF)
+            end = buf.find(0xFF)
             if end < 0:
-                if len(self._buf) > 64:  # nothing framed for far too long: drop the noise
-                    del self._buf[:-16]
+                if len(buf) > 64:  # nothing framed for far too long: drop the noise
+                    del buf[:-16]
                 return
-            packet = bytes(self._buf[:end + 1])
-            del self._buf[:end + 1]
+            packet = bytes(buf[:end + 1])
+            del buf[:end + 1]
             start = next((i for i, b in enumerate(packet) if b & 0xF0 == 0x80), None)
             if start is None:
                 log.debug("fake visca: dropped noise %s", packet.hex(" "))
                 continue
-            self.camera.handle(packet[start:], now)
+            self.camera.handle(packet[start:], now, tag=peer)
+
+    def forget(self, peer: Any) -> None:
+        """A client hung up: drop its half-framed bytes (the camera itself keeps its state)."""
+        self._bufs.pop(peer, None)
 
     def poll(self, now: float) -> list[bytes]:
+        return [body for body, _ in self.poll_to(now)]
+
+    def poll_to(self, now: float) -> list[tuple[bytes, Any]]:
         self.camera.advance(now)
-        return [body for body, _ in self.camera.due(now)]
+        return self.camera.due(now)
 
 
 class IpViscaFirmware:

@@ -23,7 +23,16 @@ class FakeModel:
     tilt_table: tuple[float, ...]
     zoom_max: int             # optical tele, section 8
     zoom_speeds: tuple[int, int]   # variable zoom p range, section 8
+    focus_range: tuple[int, int] = (0x1000, 0x8400)  # far .. near, section 8
     rom: int = 0x0100         # any value (section 10)
+    # What the camera-setting inquiries report at power-up (reply layouts: libvisca VISCA_get_*). Modes
+    # are the factory defaults (WB auto 00, AE full auto 00, the on/off settings off, keylock off 00);
+    # the iris, gain and shutter positions are what full-auto exposure happens to use, which depends on
+    # the scene: the fake picks a mid-range value of each (UNCONFIRMED against a real camera).
+    settings: tuple[tuple[str, int], ...] = (
+        ("id", 0x0000), ("wb_mode", 0x00), ("ae_mode", 0x00), ("iris", 0x0B), ("gain", 0x01),
+        ("shutter", 0x07), ("memory", 0x00), ("keylock", 0x00), ("backlight", 0x03), ("datascreen", 0x03),
+        ("digital_zoom", 0x03))
 
     @property
     def max_pan_byte(self) -> int:
@@ -43,17 +52,17 @@ FAKE_MODELS = {
         "EVI-D30", 0x0001, 0x0402, (-880, 880), (-300, 300), 8.8, 12.0,
         tuple(3.33 * v for v in range(1, 25)),       # pan 3.33 x VV, 01..18 (section 7)
         tuple(2.5 * w for w in range(1, 21)),        # tilt 2.5 x WW, 01..14
-        0x03FF, (2, 7)),
+        0x03FF, (2, 7), (0x1000, 0x9FFF)),
     "EVI-D70": FakeModel(
         "EVI-D70", 0x0001, 0x040E, (-2267, 2267), (-400, 1200), 13.33, 13.33,
         # section 7 marks the D70 table UNCONFIRMED; linear to ~100 deg/s pan (18) and ~90 deg/s tilt (17)
         tuple(100.0 * v / 24 for v in range(1, 25)),
         tuple(90.0 * w / 23 for w in range(1, 24)),
-        0x4000, (0, 7)),
+        0x4000, (0, 7), (0x1000, 0xC000)),
     "EVI-D100": FakeModel(
         "EVI-D100", 0x0001, 0x040D, (-1440, 1440), (-360, 360), 14.4, 14.4,
         _D100_TABLE, _D100_TABLE[:20],               # tilt to 14 = 125 deg/s
-        0x4000, (0, 7)),
+        0x4000, (0, 7), (0x1000, 0x8400)),
 }
 
 # Zoom travel times are UNCONFIRMED (section 8): the fake crosses the optical range in

@@ -1,7 +1,11 @@
 """`robot fake visca ...`: serve the fake camera on UDP (VISCA over IP), TCP (raw VISCA) or a pty.
 
 The camera's head lives in its own EmptyWorld; the fake moves the head
-itself on the time it is given, so nothing else needs stepping.
+itself on the time it is given, so nothing else needs stepping. There is one
+camera per fake, whatever the transport: on TCP it serves several clients
+at once and keeps its position, zoom and power when a client hangs up, as a
+camera on a network does (a client library that opens one connection per
+command reads back what the previous one set).
 """
 
 from __future__ import annotations
@@ -42,4 +46,4 @@ def make_server(args: argparse.Namespace) -> RealTimeServer:
     def factory():
         return make_fake(world, opts)
 
-    return RealTimeServer(factory, tcp=args.tcp, udp=args.udp, pty=bool(args.pty), host=args.host)
+    return RealTimeServer(factory, tcp=args.tcp, udp=args.udp, pty=bool(args.pty), host=args.host, shared=True)
