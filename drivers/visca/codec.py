@@ -156,6 +156,58 @@ def zoom_direct(address: int, position: int) -> bytes:
     return bytes((_header(address), 0x01, 0x04, 0x47)) + nibbles(position, signed=False) + bytes((TERMINATOR,))
 
 
+def focus_stop(address: int) -> bytes:
+    """Focus Stop (sheet 8)."""
+    return bytes((_header(address), 0x01, 0x04, 0x08, 0x00, TERMINATOR))
+
+
+def focus_far(address: int, speed: int | None = None) -> bytes:
+    """Focus toward far; `speed` 0..7 for the variable form, None for the standard speed (sheet 8)."""
+    arg = 0x02 if speed is None else 0x20 | _byte(speed, 0, 7, "focus speed")
+    return bytes((_header(address), 0x01, 0x04, 0x08, arg, TERMINATOR))
+
+
+def focus_near(address: int, speed: int | None = None) -> bytes:
+    arg = 0x03 if speed is None else 0x30 | _byte(speed, 0, 7, "focus speed")
+    return bytes((_header(address), 0x01, 0x04, 0x08, arg, TERMINATOR))
+
+
+def focus_direct(address: int, position: int) -> bytes:
+    """Focus Direct to a native position (sheet 8: 1000 far .. the model's near end)."""
+    return bytes((_header(address), 0x01, 0x04, 0x48)) + nibbles(position, signed=False) + bytes((TERMINATOR,))
+
+
+def focus_auto(address: int, on: bool | None) -> bytes:
+    """Auto focus on (True), manual (False) or toggle (None) (sheet 8)."""
+    arg = 0x10 if on is None else 0x02 if on else 0x03
+    return bytes((_header(address), 0x01, 0x04, 0x38, arg, TERMINATOR))
+
+
+def focus_one_push(address: int) -> bytes:
+    """One-push AF trigger (sheet 8, [libvisca `libvisca.h`])."""
+    return bytes((_header(address), 0x01, 0x04, 0x18, 0x01, TERMINATOR))
+
+
+def pan_tilt_limit_set(address: int, up_right: bool, pan: int, tilt: int) -> bytes:
+    """Pan-tiltLimitSet of one corner, native units: `up_right` True = UpRight, False = DownLeft (sheet 5)."""
+    return (bytes((_header(address), 0x01, 0x06, 0x07, 0x00, 0x01 if up_right else 0x00))
+            + nibbles(pan) + nibbles(tilt) + bytes((TERMINATOR,)))
+
+
+def pan_tilt_limit_clear(address: int, up_right: bool) -> bytes:
+    """Pan-tiltLimitClear of one corner: the position field is 7FFF, 7FFF (sheet 5)."""
+    return (bytes((_header(address), 0x01, 0x06, 0x07, 0x01, 0x01 if up_right else 0x00))
+            + nibbles(0x7FFF) + nibbles(0x7FFF) + bytes((TERMINATOR,)))
+
+
+def focus_position_inquiry(address: int) -> bytes:
+    return bytes((_header(address), 0x09, 0x04, 0x48, TERMINATOR))
+
+
+def focus_mode_inquiry(address: int) -> bytes:
+    return bytes((_header(address), 0x09, 0x04, 0x38, TERMINATOR))
+
+
 def version_inquiry(address: int) -> bytes:
     return bytes((_header(address), 0x09, 0x00, 0x02, TERMINATOR))
 

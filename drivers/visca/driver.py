@@ -443,6 +443,55 @@ class ViscaPanTilt(PanTilt):
         build = codec.zoom_tele if speed > 0 else codec.zoom_wide
         self._send("Zoom variable", build(addr, p), "zoom")
 
+    # ---- focus and pan-tilt limits (sheet 5, 8) ----------------------------------------
+    def focus_far(self, speed: int | None = None) -> None:
+        """Drive the focus toward far until focus_stop(); `speed` 0..7 or None (standard). Needs manual focus."""
+        self._send("Focus far", codec.focus_far(self._session.address, speed), "focus")
+
+    def focus_near(self, speed: int | None = None) -> None:
+        self._send("Focus near", codec.focus_near(self._session.address, speed), "focus")
+
+    def focus_stop(self) -> None:
+        self._send("Focus stop", codec.focus_stop(self._session.address), "focus")
+
+    def focus_to(self, fraction: float) -> None:
+        """Manual focus to 0 (far end) .. 1 (the model's near end) by Focus Direct."""
+        if not math.isfinite(fraction):
+            raise ValueError(f"{self.name}: focus fraction must be a finite number, got {fraction}")
+        m = self.model
+        f = max(0.0, min(1.0, float(fraction)))
+        self._send("Focus direct", codec.focus_direct(self._session.address,
+                                                      round(m.focus_far + f * (m.focus_near - m.focus_far))), "focus")
+
+    def auto_focus(self, on: bool) -> None:
+        """Auto focus on, or manual (which focus_far/near/to need: the camera refuses them under AF)."""
+        self._send("Focus auto" if on else "Focus manual", codec.focus_auto(self._session.address, bool(on)),
+                   "focus mode")
+
+    def focus_one_push(self) -> None:
+        """One-push AF: focus once now, then stay in manual."""
+        self._send("Focus one push", codec.focus_one_push(self._session.address), "focus")
+
+    def set_pan_tilt_limits(self, pan_min: float, pan_max: float, tilt_min: float, tilt_max: float) -> None:
+        """Narrow where the head may go (REP-103 radians) with the camera's own Pan-tiltLimitSet.
+
+        VISCA +pan is right, so the REP-103 pan_min (rightmost) is the UpRight corner's pan.
+        """
+        if not pan_min < pan_max or not tilt_min < tilt_max:
+            raise ValueError(f"{self.name}: limits need pan_min < pan_max and tilt_min < tilt_max, got pan "
+                             f"{pan_min}..{pan_max}, tilt {tilt_min}..{tilt_max}")
+        right, top = self._clamp(pan_min, tilt_max)
+        left, bottom = self._clamp(pan_max, tilt_min)
+        addr = self._session.address
+        self._send("LimitSet UpRight", codec.pan_tilt_limit_set(addr, True, right, top), "limit up")
+        self._send("LimitSet DownLeft", codec.pan_tilt_limit_set(addr, False, left, bottom), "limit down")
+
+    def clear_pan_tilt_limits(self) -> None:
+        """Back to the full mechanical range (Pan-tiltLimitClear of both corners)."""
+        addr = self._session.address
+        self._send("LimitClear UpRight", codec.pan_tilt_limit_clear(addr, True), "limit up")
+        self._send("LimitClear DownLeft", codec.pan_tilt_limit_clear(addr, False), "limit down")
+
     def _close(self) -> None:
         """Cancel what runs and stop, written straight to the port (no waiting for answers), then release."""
         try:

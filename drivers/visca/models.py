@@ -32,6 +32,8 @@ class ViscaModel:
     zoom_max: int                 # optical tele end, native units (sheet 8)
     zoom_speed_min: int           # variable zoom speed p range (sheet 8)
     zoom_speed_max: int
+    focus_far: int = 0x1000       # Focus Direct range, far end .. near end (sheet 8)
+    focus_near: int = 0x8400
 
     def pan_deg(self, units: float) -> float:
         return units / self.pan_units_per_deg
@@ -67,6 +69,7 @@ EVI_D30 = ViscaModel(
     pan_speeds_deg=tuple(round(3.33 * v, 2) for v in range(1, 0x19)),   # linear 3.33 x VV [D100-TM p.44]
     tilt_speeds_deg=tuple(2.5 * w for w in range(1, 0x15)),             # linear 2.5 x WW (same)
     zoom_max=0x03FF, zoom_speed_min=2, zoom_speed_max=7,                 # [D70-TM p.54], [D100-TM p.42]
+    focus_far=0x1000, focus_near=0x9FFF,                                 # same pages (sheet 8)
 )
 
 EVI_D70 = ViscaModel(
@@ -81,6 +84,7 @@ EVI_D70 = ViscaModel(
     pan_speeds_deg=tuple(round(100.0 * v / 0x18, 2) for v in range(1, 0x19)),
     tilt_speeds_deg=tuple(round(90.0 * w / 0x17, 2) for w in range(1, 0x18)),
     zoom_max=0x4000, zoom_speed_min=0, zoom_speed_max=7,  # optical 18x tele 4000 [D70-TM p.51, p.54]
+    focus_far=0x1000, focus_near=0xC000,                  # [D70-TM p.51, p.54] (sheet 8)
 )
 
 EVI_D100 = ViscaModel(
@@ -93,6 +97,7 @@ EVI_D100 = ViscaModel(
     pan_speeds_deg=_D100_SPEEDS,
     tilt_speeds_deg=_D100_SPEEDS[:0x14],              # tilt uses the same table up to 14 (sheet 7)
     zoom_max=0x4000, zoom_speed_min=0, zoom_speed_max=7,  # optical 10x 4000 [D100-TM p.42]
+    focus_far=0x1000, focus_near=0x8400,                  # near end 10 cm [D100-TM p.42] (sheet 8)
 )
 
 MODELS: dict[str, ViscaModel] = {m.name: m for m in (EVI_D30, EVI_D70, EVI_D100)}
