@@ -188,6 +188,8 @@ class FollowBehaviour(Behaviour):
             return "cliff detected"
         if state.wheel_dropped:
             return "wheel dropped"
+        if any(state.stalled):
+            return "motor stalled (pushing against something the sensors did not see)"
         if abs(v) < 1e-3:
             return None
         heading = 0.0 if v > 0 else math.pi

@@ -51,7 +51,8 @@ class DiffDriveBody:
     cmd_w: float = 0.0
     left_travel: float = 0.0
     right_travel: float = 0.0
-    blocked: bool = False  # set by the world when the body is pressed against an obstacle
+    blocked: bool = False  # set by the world when the body is pressed against an obstacle ahead
+    blocked_rear: bool = False  # ... and behind
 
     def command(self, v: float, w: float) -> None:
         self.cmd_v = max(-self.max_v, min(self.max_v, v))
@@ -71,7 +72,7 @@ class DiffDriveBody:
             return
         self.v = _approach(self.v, self.cmd_v, self.max_accel * dt)
         self.w = _approach(self.w, self.cmd_w, self.max_angular_accel * dt)
-        v = 0.0 if (self.blocked and self.v > 0) else self.v
+        v = 0.0 if (self.blocked and self.v > 0) or (self.blocked_rear and self.v < 0) else self.v
         w = self.w
         if abs(w) < 1e-9:
             self.x += v * dt * math.cos(self.theta)

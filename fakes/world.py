@@ -142,14 +142,14 @@ class World:
         self._update_targets(dt)
         b = self.body
         px, py = b.x, b.y
-        b.blocked = self._front_blocked(self._compute_contacts())
+        b.blocked, b.blocked_rear = self._blocked(self._compute_contacts())
         b.step(dt)
         if self._penetrates(b.x, b.y, b.radius):
             x, y = self._push_out(b.x, b.y, b.radius)
             # Pressed against it: the body stops touching it (its wheels slip), or stays put in a tight corner.
             b.x, b.y = (x, y) if not self._penetrates(x, y, b.radius) else (px, py)
         self._contacts = self._compute_contacts()
-        b.blocked = self._front_blocked(self._contacts)
+        b.blocked, b.blocked_rear = self._blocked(self._contacts)
 
     def _update_targets(self, dt: float = 0.0) -> None:
         for tgt, path in zip(self.targets, self._paths):
@@ -243,8 +243,10 @@ class World:
         return tuple(out)
 
     @staticmethod
-    def _front_blocked(contacts: tuple[float, ...]) -> bool:
-        return any(abs(a) < math.pi / 2 - 1e-6 for a in contacts)
+    def _blocked(contacts: tuple[float, ...]) -> tuple[bool, bool]:
+        """(ahead, behind): whether a contact stops the body driving forward, or backward."""
+        return (any(abs(a) < math.pi / 2 - 1e-6 for a in contacts),
+                any(abs(a) > math.pi / 2 + 1e-6 for a in contacts))
 
     def contacts(self) -> tuple[float, ...]:
         """Bearings (robot frame, rad, + left) at which the body touches a wall or solid right now."""

@@ -2,9 +2,11 @@
 
 The first thing to run on a new robot after `robot check`: it proves the
 wiring, the direction of the motors and the odometry scale before any
-behaviour is trusted. It stops on a newly pressed bumper, a cliff or a
-wheel drop (on a base with no bumpers at all, on a forward ranger closer
-than RANGE_STOP, 0.3 m), on Ctrl-C, and when the move takes far longer than it
+behaviour is trusted. It stops on a newly pressed bumper, a cliff, a
+wheel drop or a motor stall (a base pushing something it cannot see: a
+Pioneer with no bumper ring reports a collision only by its stall bits; on
+a base with no bumpers at all, also on a forward ranger closer than
+RANGE_STOP, 0.3 m), on Ctrl-C, and when the move takes far longer than it
 should; whatever ends the move, the base is commanded to stop before
 anything is printed.
 
@@ -55,7 +57,9 @@ class DriveResult:
     bumps: int = 0
     cliffs: int = 0
     wheel_drops: int = 0
+    stalls: int = 0
     min_range: float | None = None
+    turn: float | None = None  # accumulated heading change of a turn (rad), unwrapped
     events: list[str] = field(default_factory=list)
     last_event: str = ""
 
@@ -66,7 +70,10 @@ class DriveResult:
 
     @property
     def turned(self) -> float:
-        """Heading change (rad, + counter-clockwise), wrapped to (-pi, pi]."""
+        """Heading change (rad, + counter-clockwise): for a turn, accumulated over the move, so a full turn
+        reads 2 pi and 182 deg reads +182, not -178; otherwise start to end, wrapped to (-pi, pi]."""
+        if self.turn is not None:
+            return self.turn
         return _wrap(self.end.pose.theta - self.start.pose.theta)
 
 
@@ -111,7 +118,8 @@ def report(res: DriveResult, out: TextIO) -> None:
           f"({'reached' if res.done else res.why})", file=out)
     battery = "" if res.end.battery_voltage is None else f", battery {res.end.battery_voltage:.1f} V"
     closest = "none" if res.min_range is None else f"{res.min_range:.3f} m"
-    print(f"sensors seen: bumps {res.bumps}, cliffs {res.cliffs}, wheel drops {res.wheel_drops}, "
+    stalls = f", motor stalls {res.stalls}" if res.stalls else ""
+    print(f"sensors seen: bumps {res.bumps}, cliffs {res.cliffs}, wheel drops {res.wheel_drops}{stalls}, "
           f"closest range {closest}{battery}", file=out)
     for e in res.events:
         print(f"  {e}", file=out)
@@ -186,6 +194,8 @@ def move(robot: Robot, forward: bool, amount: float, speed: float | None = None,
     wait_on(clock, runner, SETTLE)
     res.end = base.state()
     _note(res.end, start, res)
+    if not forward:
+        res.turn = progress + _wrap(res.end.pose.theta - last_theta)  # and what it turned while settling
     return res
 
 
@@ -200,7 +210,16 @@ def _sensor_text(st: BaseState, start: BaseState | None = None) -> str:
         parts.append(f"cliff sensor {', '.join(str(i) for i, c in enumerate(st.cliffs) if c)} sees no floor")
     if st.wheel_dropped:
         parts.append(f"wheel drop {', '.join(str(i) for i, w in enumerate(st.wheel_drops) if w)}")
+    if any(st.stalled) and not st.bumped:  # a pressed bumper already says why (a P2OS bump-stall)
+        parts.append(f"motor stall ({stall_name(st.stalled)}): the base is pushing against something")
     return "; ".join(parts)
+
+
+def stall_name(stalled: tuple[bool, ...]) -> str:
+    """Which motors stalled, by side where the base has two (Pioneer, Kobuki: left, right)."""
+    if len(stalled) == 2:
+        return " and ".join(side for side, s in zip(("left", "right"), stalled) if s) + " wheel"
+    return "motor " + ", ".join(str(i) for i, s in enumerate(stalled) if s)
 
 
 def bumper_name(i: int, n: int) -> str:
@@ -226,6 +245,7 @@ def _note(st: BaseState, start: BaseState, res: DriveResult) -> None:
     res.bumps += int(st.bumped)
     res.cliffs += int(st.cliff)
     res.wheel_drops += int(st.wheel_dropped)
+    res.stalls += int(any(st.stalled))
     text = _sensor_text(st, start)
     if text != res.last_event:
         res.last_event = text

@@ -5,7 +5,9 @@ every SipCycle on the time it is given, moves `world.body`, and reports
 odometry from the body's wheel travel (15-bit position wrap), sonar from
 `world.raycast`, bumpers from `world.contacts()`. It has the firmware's
 watchdog (no packet for 2 s: stop, resume setpoints on the next packet),
-acceleration limits, bump-stall, stall bits when the body is blocked, drops
+acceleration limits, bump-stall, stall bits while it drives into something
+(with or without a bumper ring: a robot with no ring, like the simulator's
+default P3-DX, reports a collision only by its stall bits), drops
 bad-checksum packets and ignores unknown commands. Every decoded command is
 recorded in `received` so tests can assert on what a client sent.
 Sheet: /work/shared/docs/protocols/p2os.md (sections 3, 4, 5, 7, 8, 9).
@@ -56,7 +58,7 @@ class FakeP2OSConfig:
     rot_accel: int = 100  # deg/s^2
     rot_decel: int = 100
     bumpstall: int = 3  # 0 off, 1 front, 2 rear, 3 both
-    front_bumps: int = 5
+    front_bumps: int = 5  # segments of the front bumper ring; 0: no ring fitted (AMRISim's p3dx reports 0)
     rear_bumps: int = 5
     answers_sync: bool = True  # False: a device that never answers the handshake
 
@@ -112,6 +114,7 @@ class PioneerFirmware:
         self._v = 0.0  # profile output, mm/s
         self._w = 0.0  # deg/s
         self._stall = False
+        self._stall_hold = -math.inf
         self.watchdog_tripped = False
         self._defaults()
 
@@ -339,17 +342,25 @@ class PioneerFirmware:
             want_w = m.w if m.rot == "vel" else self._head_speed(wrap_angle(m.heading - self._th))
         want_v = max(-self._vmax, min(self._vmax, want_v))
         want_w = max(-self._rvmax, min(self._rvmax, want_w))
-        # bump-stall: contact in the direction of travel stops translation at once (sheet 8.3)
+        # bump-stall: bumper contact in the direction of travel stops translation at once (sheet 8.3);
+        # only a fitted ring can sense it
         contacts = self.world.contacts()
         front = any(abs(wrap_angle(b)) < math.pi / 2 for b in contacts)
         rear = any(abs(wrap_angle(b)) >= math.pi / 2 for b in contacts)
-        bumped = (front and want_v > 0 and self._bumpstall & 1) or (rear and want_v < 0 and self._bumpstall & 2)
+        bumped = (front and want_v > 0 and self._bumpstall & 1 and self.cfg.front_bumps > 0) or \
+                 (rear and want_v < 0 and self._bumpstall & 2 and self.cfg.rear_bumps > 0)
+        # pushing against something: the wheels are driven but cannot turn, so the motors stall
+        # (sheet 8.3: PWM above StallVal with the wheel not turning; MobileSim sets both stall bits
+        # while the robot tries to translate into an obstacle)
+        pushing = (want_v > 0 and (front or getattr(body, "blocked", False))) or \
+                  (want_v < 0 and (rear or getattr(body, "blocked_rear", False)))
         if bumped:
             m.trans, m.v, m.wheels = "vel", 0.0, None
             want_v = 0.0
             self._v = 0.0
             body.v = 0.0
-        self._stall = bool(bumped) or (body.blocked and abs(want_v) > 0)
+            self._stall_hold = now + self.cfg.sip_cycle  # the next SIP still says why it stopped
+        self._stall = bool(bumped) or bool(pushing) or now < self._stall_hold
         self._v = _ramp(self._v, want_v, self._acc, self._dec, dt)
         self._w = _ramp(self._w, want_w, self._racc, self._rdec, dt)
         if m.trans == "move" and m.wheels is None:
@@ -418,14 +429,16 @@ class PioneerFirmware:
         for b in self.world.contacts():
             b = wrap_angle(b)
             if abs(b) < math.pi / 2:  # front ring, segment 1 at the left (+90 deg) .. n at the right
-                n = self.cfg.front_bumps
-                seg = min(n - 1, int((math.pi / 2 - b) / math.pi * n))
-                bits |= 1 << (9 + seg)
+                n = min(7, self.cfg.front_bumps)  # bits 9..15: at most 7 segments (sheet 5.1)
+                if n > 0:  # no ring fitted: nothing to press
+                    seg = max(0, min(n - 1, int((math.pi / 2 - b) / math.pi * n)))
+                    bits |= 1 << (9 + seg)
             else:  # rear ring, segment 1 at the right rear .. n at the left rear
-                n = self.cfg.rear_bumps
-                rb = wrap_angle(b - math.pi)
-                seg = min(n - 1, max(0, int((math.pi / 2 - rb) / math.pi * n)))
-                bits |= 1 << (1 + seg)
+                n = min(7, self.cfg.rear_bumps)  # bits 1..7
+                if n > 0:
+                    rb = wrap_angle(b - math.pi)
+                    seg = min(n - 1, max(0, int((math.pi / 2 - rb) / math.pi * n)))
+                    bits |= 1 << (1 + seg)
         flags = (1 if self._enabled else 0) | ((0b11 << 1) if self._sonar_on else 0)
         control = int(round((self._m.heading if self._m.rot == "head" else self._th) / r.rad_per_th_unit))
         control = (control + 2048) % 4096 - 2048

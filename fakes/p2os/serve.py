@@ -52,12 +52,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="HOST port rate at power-up, reported in CONFIG (a pty carries any rate; default 9600)")
     parser.add_argument("--battery", type=float, default=12.6, help="battery voltage to report (V)")
     parser.add_argument("--watchdog", type=float, default=2.0, help="firmware watchdog (s, default 2)")
+    parser.add_argument("--front-bumps", type=int, default=5, choices=range(0, 8), metavar="N",
+                        help="front bumper segments reported in CONFIG (0: no ring, as the simulator's p3dx; "
+                             "a collision then shows only as stall bits; default 5)")
+    parser.add_argument("--rear-bumps", type=int, default=5, choices=range(0, 8), metavar="N",
+                        help="rear bumper segments (default 5)")
 
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
     """A real-time server for the fake; `.address` is what a client opens (socket://... or a /dev/pts path)."""
     cfg = FakeP2OSConfig(name=args.name, subclass=args.subclass, baud=args.baud, battery=args.battery,
-                         watchdog=args.watchdog)
+                         watchdog=args.watchdog, front_bumps=getattr(args, "front_bumps", 5),
+                         rear_bumps=getattr(args, "rear_bumps", 5))
     tcp = getattr(args, "tcp", None)
     udp = getattr(args, "udp", None)
     pty = bool(getattr(args, "pty", False)) or (tcp is None and udp is None)
