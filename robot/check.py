@@ -6,11 +6,14 @@ robot's name, class and subclass; a Kobuki's hardware and firmware versions
 and unique id; a VISCA head's model and ROM; a MAVLink board's autopilot
 and vehicle type) and one reading of every sensor. It never commands motion:
 devices are opened, waited on until they have reported (or a timeout), read
-and closed (closing sends the usual stop, which moves nothing).
+and closed (closing sends the usual stop, which moves nothing). A board that
+arms (MAVLink) is opened without arming it or changing its mode, and is not
+disarmed at close: `check` leaves it as it found it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import re
@@ -51,12 +54,30 @@ def check(path: str | None, overrides: list[str], open_devices: bool = True, out
     print(yaml.safe_dump(data, sort_keys=False).rstrip(), file=out)
     if not open_devices:
         return 0
-    robot = build_robot(cfg)
+    robot = build_robot(hands_off(cfg))
     try:
         robot.open()
         return check_robot(robot, out)
     finally:
         robot.close()
+
+
+# Config keys of a base that make open() command the device (arm it, change its mode, disarm it at close),
+# and the values that leave it alone.
+_HANDS_OFF = {"arm": False, "mode": None, "disarm_on_close": False}
+
+
+def hands_off(cfg: Any) -> Any:
+    """The config with every base setting that would command the device at open or close switched off."""
+    base = cfg.base
+    if not dataclasses.is_dataclass(base):
+        return cfg
+    names = {f.name for f in dataclasses.fields(base)}
+    changes = {k: v for k, v in _HANDS_OFF.items() if k in names and getattr(base, k) != v}
+    if not changes:
+        return cfg
+    log.info("check: opening the base without %s", ", ".join(sorted(changes)))
+    return dataclasses.replace(cfg, base=dataclasses.replace(base, **changes))
 
 
 def check_robot(robot: Robot, out: TextIO) -> int:

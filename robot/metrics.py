@@ -44,7 +44,8 @@ class Metrics:
     set_distance: float
     tolerance: float
     truth: Truth | None = None
-    start: float | None = None
+    start: float | None = None  # the summary's time origin (world time 0 in simulation)
+    first_tick: float | None = None  # when the loop first ran: the time to acquire counts from here
     acquired_at: float | None = None
     # 8 bytes a tick each (a robot left running for a day keeps ~14 MB, not ~110 MB of Python floats)
     distance_errors: array = field(default_factory=lambda: array("d"))
@@ -71,6 +72,8 @@ class Metrics:
         now = rec.now
         if self.start is None:
             self.start = now
+        if self.first_tick is None:
+            self.first_tick = now
         self.last_time = now
         self.last_record = rec
         self.states[rec.state_name] = self.states.get(rec.state_name, 0) + 1
@@ -141,7 +144,11 @@ class Metrics:
         d = self.distance_errors
         within = sum(1 for e in d if e <= self.tolerance) / len(d) if d else 0.0
         out: dict[str, Any] = {
-            "time_to_acquire_s": None if self.acquired_at is None else round(self.acquired_at - (self.start or 0.0), 4),
+            # from the first tick, not from assembly: opening the devices (imports, handshakes, a board's
+            # boot) is not the behaviour's time to find the target; first_tick_s says how long that took
+            "time_to_acquire_s": None if self.acquired_at is None else round(
+                self.acquired_at - (self.first_tick if self.first_tick is not None else self.start or 0.0), 4),
+            "first_tick_s": None if self.first_tick is None else round(self.first_tick - (self.start or 0.0), 4),
             "distance_error_m": {
                 "mean": None if not d else round(float(np.mean(d)), 4),
                 "median": None if not d else round(_pct(d, 50), 4),

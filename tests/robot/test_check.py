@@ -118,3 +118,24 @@ def test_check_mixed_real_base_over_tcp_with_simulated_camera_and_head() -> None
         assert re.search(r"WARNING: the robot says it is a p3dx-sh but base.model forces the p2dx", text), text
         world = fake.cores[-1].world
         assert (world.body.x, world.body.y) == (0.0, 0.0)  # nothing moved the robot's own (server) world
+
+
+def test_check_does_not_arm_or_change_the_mode_of_a_mavlink_board(capsys: pytest.CaptureFixture[str],
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """`robot check` promises to command nothing: no arming, no mode change, no disarm (issue 10)."""
+    from robot import check as check_mod
+
+    built = []
+    real_build = check_mod.build_robot
+
+    def keep(cfg, *a, **kw):  # the real build, remembered so the test can read the fake board afterwards
+        built.append(real_build(cfg, *a, **kw))
+        return built[-1]
+
+    monkeypatch.setattr(check_mod, "build_robot", keep)
+    code = check_mod.check(CONFIGS["pwm"], ["fake=true", "camera.fps=5"])
+    assert code == 0, capsys.readouterr().out
+    (board,) = [lk.core for lk in built[0].runner.links if hasattr(lk.core, "commands")]
+    sent = [c for _, c, _, _ in board.commands]
+    assert 400 not in sent and 176 not in sent, sent  # COMPONENT_ARM_DISARM, DO_SET_MODE
+    assert not board.armed
