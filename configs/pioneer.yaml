@@ -2,7 +2,10 @@
 # a 160x120 frame grabber; the head tracks the target and the body turns to bring the head
 # back to centre.
 # On the robot: robot run configs/pioneer.yaml
-# Against MobileSim/AMRISim: robot run configs/pioneer.yaml --set base.port=socket://127.0.0.1:8101
+# Against MobileSim/AMRISim (their default robot is a P3-DX, so set its parameters, or the base drives
+# about 58 % of the distance asked):
+#   robot run configs/pioneer.yaml --set base.port=socket://127.0.0.1:8101 --set base.model=p3dx \
+#       --set camera.fake=true --set pantilt.fake=true
 # In simulation (the real P2OS and VISCA drivers against their byte-level fakes over ptys,
 # the camera rendered): robot run configs/pioneer.yaml --set fake=true
 name: pioneer
@@ -11,7 +14,7 @@ base:
   type: p2os
   port: /dev/ttyS0          # the controller's HOST serial port (a USB adapter: /dev/ttyUSB0)
   baud: 9600
-  model: p2dx               # the seed's robot; against MobileSim's default P3-DX use --set base.model=p3dx (robot check warns on a mismatch)
+  model: p2dx               # the seed's robot; it wins over what the robot says (the driver and robot check warn on a mismatch): against MobileSim/AMRISim's default P3-DX use --set base.model=p3dx
   max_speed: 0.5
   sonar: true
 camera:
