@@ -153,6 +153,11 @@ def build_robot(cfg: RobotConfig, world_file: str | Path | None = None, seed: in
     if pantilt is not None and not (cfg.camera.type == "sim" or getattr(cfg.camera, "fake", False)):
         from drivers.camera.head_stamp import HeadStampedCamera
         camera = HeadStampedCamera(camera, pantilt)  # a rendered camera already sees the head's true pose
+    if runner is not None and "base" in cfg.hardware:
+        # a real base under a rendered camera: the simulated body follows the base's odometry, first in
+        # each step so the frame is rendered from where the base is now
+        from robot.sim import BodyFromOdometry
+        runner.devices.insert(0, BodyFromOdometry(world, base))
     devices += [d for d in (base, pantilt, camera) if d is not None]
     perception = build_perception(cfg, camera.intrinsics)
     behaviour = build_behaviour(cfg, pantilt.limits if pantilt is not None else None)

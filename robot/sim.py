@@ -23,6 +23,7 @@ Two ways to run the same steps (docs/design.md, "Time and I/O"):
 from __future__ import annotations
 
 import logging
+import math
 import time
 from typing import Any, Callable
 
@@ -57,6 +58,43 @@ class WallClock:
         dt = t - self.now()
         if dt > 0:
             self._sleep(dt)
+
+
+class BodyFromOdometry:
+    """A real base in a simulated world: the world's body goes where the base's own odometry says it went.
+
+    With a real base and a rendered camera, the camera sees the simulated body;
+    if nothing moved that body, the picture would never change while the real
+    base turned and drove (the loop would run open loop and the summary would
+    score a target that never moved in the frame). So each step the body is
+    put at its start pose in the world plus the base's displacement since the
+    first report, turned into the world frame. The body keeps the base's
+    reported speeds, so the world's own step between reports carries it on.
+    """
+
+    def __init__(self, world: Any, base: Any) -> None:
+        self.world = world
+        self.base = base
+        self._origin: tuple[Any, tuple[float, float, float]] | None = None
+
+    def poll(self, now: float) -> None:
+        try:
+            st = self.base.state()
+        except Exception:  # the base's own errors surface through the loop, not through the world
+            return
+        if not math.isfinite(st.timestamp):
+            return  # no report yet
+        b = self.world.body
+        if self._origin is None:
+            self._origin = (st.pose, (b.x, b.y, b.theta))
+        odom0, (x0, y0, th0) = self._origin
+        rot = th0 - odom0.theta
+        dx, dy = st.pose.x - odom0.x, st.pose.y - odom0.y
+        c, s = math.cos(rot), math.sin(rot)
+        b.x, b.y = x0 + c * dx - s * dy, y0 + s * dx + c * dy
+        b.theta = math.atan2(math.sin(th0 + st.pose.theta - odom0.theta), math.cos(th0 + st.pose.theta - odom0.theta))
+        b.v = b.cmd_v = st.v
+        b.w = b.cmd_w = st.w
 
 
 class SimRunner:
