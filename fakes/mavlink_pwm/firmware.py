@@ -26,7 +26,9 @@ from typing import Any, Literal
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from fakes.kinematics import WorldView
-from fakes.mavlink_pwm.outputs import RECEIVER_DEFAULT, TRIM, MotorModel, OverrideTable, SkidMixer
+from fakes.mavlink_pwm.outputs import (CRUISE_SPEED, CRUISE_THROTTLE, OUT_MAX, OUT_MIN, RC_DEAD_ZONE,
+                                       RECEIVER_DEFAULT, THROTTLE_SLEW, TRIM, MotorModel, OverrideTable, RcInput,
+                                       ServoOutput, SkidMixer)
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +52,10 @@ MSG_IDS = {"SYS_STATUS": 1, "POWER_STATUS": 125, "SERVO_OUTPUT_RAW": 36, "RC_CHA
            "LOCAL_POSITION_NED": 32, "ATTITUDE": 30, "VFR_HUD": 74, "BATTERY_STATUS": 147,
            "DISTANCE_SENSOR": 132, "HEARTBEAT": 0}
 UNSIGNED_OK = (109, 166)  # RADIO_STATUS, RADIO: what ArduPilot still takes unsigned on a signed link
+# SYS_STATUS onboard_control_sensors_* bit MAV_SYS_STATUS_PREARM_CHECK [mavlink common.xml]: the trace's
+# board sets it present and enabled throughout and healthy only once its arming checks pass.
+PREARM_CHECK = 0x10000000
+ARM_FORCE = 21196  # param2 of COMPONENT_ARM_DISARM that skips the arming checks [mavlink common.xml]
 
 
 @dataclass
@@ -72,9 +78,9 @@ _ORIENT_ANGLE = {k: -k * math.pi / 4 for k in range(8)}
 class FakeBoardConfig:
     """How the fake board is set up (its 'parameters')."""
 
-    sysid: int = 1
+    sysid: int = 1                 # MAV_SYSID (SYSID_THISMAV in older firmware)
     compid: int = 1
-    gcs_sysid: int = 255           # SYSID_MYGCS / MAV_GCS_SYSID
+    gcs_sysid: int = 255           # MAV_GCS_SYSID (SYSID_MYGCS in older firmware)
     frame: Literal["skid", "passthrough", "servo"] = "skid"  # outputs 1/3: 73/74, RCIN1/RCIN3, or function 0
     override_timeout: float = 3.0  # RC_OVERRIDE_TIME
     boot_time: float = 0.35        # s of INITIALISING heartbeats (trace: 0.86 -> 1.21 s)
@@ -89,6 +95,24 @@ class FakeBoardConfig:
     failsafe_delay: float = 1.5    # FS_TIMEOUT
     signing_key: bytes | None = None
     battery_capacity_mah: float = 5000.0
+    # ArduPilot's input and output calibration (skid frame): RCn_MIN/TRIM/MAX/DZ, SERVOn_MIN/TRIM/MAX
+    rc_min: int = OUT_MIN
+    rc_trim: int = TRIM
+    rc_max: int = OUT_MAX
+    rc_dead_zone: int = RC_DEAD_ZONE
+    servo_min: int = OUT_MIN
+    servo_trim: int = TRIM
+    servo_max: int = OUT_MAX
+    slew: float = THROTTLE_SLEW     # MOT_SLEWRATE, %/s
+    cruise_speed: float = CRUISE_SPEED        # CRUISE_SPEED m/s ...
+    cruise_throttle: float = CRUISE_THROTTLE  # ... at CRUISE_THROTTLE %
+    top_speed: float | None = None  # the vehicle's real wheel speed at full output (None: as cruise says)
+    # Pre-arm checks: arming (without the force code) is refused until this long after boot, with
+    # the reason in a STATUSTEXT that follows the FAILED acknowledgement by statustext_delay
+    # (ArduPilot: 1.7 ms after; a freshly booted SITL refuses for about 26 s).
+    prearm_time: float = 0.0
+    prearm_failure: str = "Gyros inconsistent"
+    statustext_delay: float = 0.0017
 
 
 class FakeRoverBoard:
@@ -110,7 +134,12 @@ class FakeRoverBoard:
         self.armed = False
         self.mode = INITIALISING if cfg.boot_time > 0 else cfg.initial_mode
         self.overrides = OverrideTable(timeout=cfg.override_timeout)
-        self.mixer = SkidMixer()
+        rc = RcInput(cfg.rc_min, cfg.rc_trim, cfg.rc_max, cfg.rc_dead_zone)
+        out = ServoOutput(cfg.servo_min, cfg.servo_trim, cfg.servo_max)
+        self.mixer = SkidMixer(rc, rc, out, out, slew=cfg.slew)
+        self.top_speed = cfg.top_speed if cfg.top_speed is not None else \
+            cfg.cruise_speed / (cfg.cruise_throttle / 100.0)
+        self._later: list[tuple[float, Any]] = []  # messages due a little after the ones they follow
         self.servo: dict[int, int] = {1: TRIM, 3: TRIM}  # DO_SET_SERVO values (persist, no timeout)
         self.outputs: list[int] = [TRIM, 0, TRIM] + [0] * 13
         self.intervals: dict[str, float] = {}
@@ -221,12 +250,25 @@ class FakeRoverBoard:
                 return
 
     def _params(self) -> list[tuple[str, float]]:
+        """The parameters the fake has, by current ArduPilot names (MAV_SYSID, MAV_GCS_SYSID: renamed from
+        SYSID_THISMAV, SYSID_MYGCS)."""
         c = self.cfg
         functions = {"skid": (73.0, 74.0), "passthrough": (51.0, 53.0), "servo": (0.0, 0.0)}[c.frame]
-        return [("SYSID_THISMAV", float(c.sysid)), ("SYSID_MYGCS", float(c.gcs_sysid)),
-                ("RC_OVERRIDE_TIME", float(c.override_timeout)), ("SERVO1_FUNCTION", functions[0]),
-                ("SERVO3_FUNCTION", functions[1]), ("FS_GCS_ENABLE", float(c.gcs_failsafe)),
-                ("INITIAL_MODE", float(c.initial_mode))]
+        out = [("MAV_SYSID", float(c.sysid)), ("MAV_GCS_SYSID", float(c.gcs_sysid)),
+               ("RC_OVERRIDE_TIME", float(c.override_timeout)), ("SERVO1_FUNCTION", functions[0]),
+               ("SERVO3_FUNCTION", functions[1]), ("FS_GCS_ENABLE", float(c.gcs_failsafe)),
+               ("INITIAL_MODE", float(c.initial_mode)), ("CRUISE_SPEED", float(c.cruise_speed)),
+               ("CRUISE_THROTTLE", float(c.cruise_throttle)), ("MOT_SLEWRATE", float(c.slew))]
+        for ch in (1, 3):
+            out += [(f"RC{ch}_MIN", float(c.rc_min)), (f"RC{ch}_TRIM", float(c.rc_trim)),
+                    (f"RC{ch}_MAX", float(c.rc_max)), (f"RC{ch}_DZ", float(c.rc_dead_zone)),
+                    (f"SERVO{ch}_MIN", float(c.servo_min)), (f"SERVO{ch}_TRIM", float(c.servo_trim)),
+                    (f"SERVO{ch}_MAX", float(c.servo_max))]
+        return out
+
+    def prearm_ok(self, now: float) -> bool:
+        """Whether the arming checks pass now (the board has been up for prearm_time)."""
+        return self.mode != INITIALISING and self._t0 is not None and now - self._t0 >= self.cfg.prearm_time
 
     def _on_command_int(self, m: Any, now: float) -> None:
         """COMMAND_INT carries the same commands with x, y as integers; it gets the same COMMAND_ACK."""
@@ -253,6 +295,11 @@ class FakeRoverBoard:
             if self.mode == INITIALISING:
                 return TEMP_REJECTED
             if p[0] == 1.0:
+                if not self.armed and int(p[1]) != ARM_FORCE and not self.prearm_ok(now):
+                    # refused; the reason follows the acknowledgement, as ArduPilot sends it
+                    msg = self.mav.statustext_encode(2, f"Arm: {self.cfg.prearm_failure}".encode()[:50])
+                    self._later.append((now + self.cfg.statustext_delay, msg))
+                    return FAILED
                 if not self.armed:
                     self.armed = True
                     self._statustext(6, "Throttle armed")
@@ -311,6 +358,10 @@ class FakeRoverBoard:
         dt = 0.0 if self._last is None else max(0.0, now - self._last)
         self._last = now
         self._failsafe_check(now)
+        due = [m for t, m in self._later if t <= now]
+        self._later = [(t, m) for t, m in self._later if t > now]
+        for msg in due:
+            self._send(msg)
         self._update_outputs(now, dt)
         if now >= self._next_hb:
             self._heartbeat()
@@ -365,7 +416,11 @@ class FakeRoverBoard:
             if ch not in (1, 3):
                 self.outputs[ch - 1] = us
         body = self.world.body
-        body.command_wheels(c.left.speed(left), c.right.speed(right))
+        if c.frame == "skid":  # ArduPilot's outputs: a share of the vehicle's top speed
+            body.command_wheels(self.mixer.left_out.fraction(left) * self.top_speed,
+                                self.mixer.right_out.fraction(right) * self.top_speed)
+        else:  # a plain motor board: the robot's own measured calibration
+            body.command_wheels(c.left.speed(left), c.right.speed(right))
         load = (abs(left - TRIM) + abs(right - TRIM)) / 800.0  # 0..1
         self.current_a = 0.5 * load * 30.0  # ~13 A at the trace's 1740 us (SYS_STATUS 1300 cA)
         self.consumed_mah += self.current_a * dt * 1000.0 / 3600.0
@@ -402,8 +457,9 @@ class FakeRoverBoard:
             self._send(self.mav.rc_channels_encode(ms, 8, *ch, 255))
         elif name == "SYS_STATUS":
             volts, frac = self._battery()
-            self._send(self.mav.sys_status_encode(0, 0, 0, 0, int(volts * 1000), int(self.current_a * 100),
-                                                  int(frac * 100), 0, 0, 0, 0, 0, 0))
+            health = PREARM_CHECK if self.armed or self.prearm_ok(now) else 0
+            self._send(self.mav.sys_status_encode(PREARM_CHECK, PREARM_CHECK, health, 0, int(volts * 1000),
+                                                  int(self.current_a * 100), int(frac * 100), 0, 0, 0, 0, 0, 0))
         elif name == "POWER_STATUS":
             self._send(self.mav.power_status_encode(5000, 0, 0))
         elif name == "BATTERY_STATUS":
@@ -419,7 +475,7 @@ class FakeRoverBoard:
                 self._send(self.mav.local_position_ned_encode(ms, body.x, -body.y, 0.0, vx, -vy, 0.0))
         elif name == "VFR_HUD":
             heading = int(math.degrees(-body.theta)) % 360
-            thr = int(abs(self.mixer.throttle) / 4)
+            thr = int(abs(self.mixer.throttle))
             self._send(self.mav.vfr_hud_encode(0.0, abs(body.v), heading, thr, 0.0, 0.0))
         elif name == "DISTANCE_SENSOR":
             for s in self.cfg.sensors:

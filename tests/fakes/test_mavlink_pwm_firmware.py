@@ -259,7 +259,7 @@ def test_what_ground_stations_send_besides():
     g.mav.set_mode_send(1, 1, 15)  # legacy SET_MODE to GUIDED
     run_until(g, 2.0)
     params = {m.param_id: m.param_value for _, m in g.of("PARAM_VALUE")}
-    assert params["SERVO1_FUNCTION"] == 73 and params["SERVO3_FUNCTION"] == 74 and params["SYSID_MYGCS"] == 255
+    assert params["SERVO1_FUNCTION"] == 73 and params["SERVO3_FUNCTION"] == 74 and params["MAV_GCS_SYSID"] == 255 and params["MAV_SYSID"] == 1
     assert {m.param_count for _, m in g.of("PARAM_VALUE")} == {len(params)}
     acks = [(m.command, m.result) for _, m in g.of("COMMAND_ACK")]
     assert acks == [(187, 3), (520, 3), (511, 0), (512, 0), (11, 0)]
