@@ -255,6 +255,18 @@ class MavCodec:
         return self.command_long_bytes(target_system, target_component, models.CMD_SET_MESSAGE_INTERVAL,
                                        (float(msg_id), us))
 
+    def param_request_read_bytes(self, target_system: int, target_component: int, name: str) -> bytes:
+        """PARAM_REQUEST_READ by name (param_index -1 = use the name) [mavlink common.xml]; the board answers
+        with a PARAM_VALUE."""
+        return self.encode(self.mav.param_request_read_encode(target_system, target_component, _param_id(name), -1))
+
+
+def _param_id(name: str) -> bytes:
+    raw = name.encode("ascii")
+    if not 1 <= len(raw) <= 16:
+        raise ValueError(f"MAVLink parameter name {name!r}: expected 1..16 ASCII characters")
+    return raw
+
 
 def _next_magic(buf: bytearray, start: int) -> int:
     """Index of the next FE/FD byte at or after `start`, or len(buf)."""
