@@ -85,11 +85,12 @@ class MavlinkPwmConfig:
     max_v: float = spec(0.5, gt=0.0, le=10.0, doc="speed limit drive() clips to", unit="m/s")
     max_w: float = spec(2.0, gt=0.0, le=20.0, doc="turn-rate limit drive() clips to", unit="rad/s")
     source_system: int = spec(255, ge=1, le=255, doc="our system id: ArduPilot takes RC overrides only "
-                                                     "from its GCS id (SYSID_MYGCS / MAV_GCS_SYSID, 255)")
+                                                     "from its GCS id (MAV_GCS_SYSID, SYSID_MYGCS in older "
+                                                     "firmware; 255)")
     source_component: int = spec(190, ge=1, le=255, doc="our component id (190 mission planner, 191 "
                                                         "onboard computer); 0 is not a valid source")
-    target_system: int = spec(1, ge=0, le=255, doc="the board's system id (SYSID_THISMAV); 0: the first "
-                                                   "vehicle heard")
+    target_system: int = spec(1, ge=0, le=255, doc="the board's system id (MAV_SYSID, SYSID_THISMAV in "
+                                                   "older firmware); 0: the first vehicle heard")
     target_component: int = spec(1, ge=0, le=255, doc="the board's component id (1 = autopilot)")
     mode: int | None = spec(0, ge=0, le=255, doc="custom mode to set at open (Rover 0 = MANUAL); null: "
                                                  "leave the board's mode alone")
@@ -118,6 +119,18 @@ class MavlinkPwmConfig:
     signing_link_id: int = spec(0, ge=0, le=255, doc="link id put in our signatures")
     reconnect: bool = spec(True, doc="when the board comes back after a heartbeat loss (or reboots), set "
                                      "its mode and arm it again")
+    board_scale: bool = spec(True, doc="board mixing: read the board's RC and motor output calibration "
+                                       "(RCn_MIN/TRIM/MAX/DZ, SERVOn_MIN/TRIM/MAX) and its speed scale "
+                                       "(CRUISE_SPEED at CRUISE_THROTTLE) at open and command pulses by "
+                                       "them, stepping over the dead zone; throttle/steering speed_per_us "
+                                       "and deadband_us are then not used (false: use them)")
+    param_timeout: float = spec(2.0, gt=0.0, le=30.0, doc="how long open() waits for each parameter the "
+                                                          "board is asked for", unit="s")
+    prearm_timeout: float = spec(60.0, ge=0.0, le=600.0, doc="how long open() waits, with progress, for "
+                                                             "the board's pre-arm checks to pass (the "
+                                                             "SYS_STATUS pre-arm bit) before arming; a "
+                                                             "freshly booted ArduPilot needs about 26 s "
+                                                             "(0: arm at once)", unit="s")
 
     def __post_init__(self) -> None:
         if not self.port.strip():

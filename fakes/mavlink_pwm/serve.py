@@ -42,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--tcp", type=int, metavar="PORT", help="serve on this TCP port (SITL style: 5760)")
     where.add_argument("--pty", action="store_true", help="serve on a new pseudo-terminal")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this host only)")
-    parser.add_argument("--sysid", type=int, default=1, help="the board's system id (SYSID_THISMAV)")
+    parser.add_argument("--sysid", type=int, default=1, help="the board's system id (MAV_SYSID)")
     parser.add_argument("--gcs-sysid", type=int, default=255, help="the only system id whose RC overrides count")
     parser.add_argument("--frame", choices=("skid", "passthrough", "servo"), default="skid",
                         help="outputs 1/3 as ArduPilot skid steering (73/74), RC passthrough, or plain servos")
