@@ -59,6 +59,7 @@ ARDUPILOT_OVERRIDE_TIMEOUT = 3.0
 
 # Message ids the driver asks streams for [mavlink common.xml].
 MSG_SYS_STATUS = 1
+SYS_STATUS_PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK in onboard_control_sensors_* [common.xml]
 MSG_ATTITUDE = 30
 MSG_LOCAL_POSITION_NED = 32
 MSG_SERVO_OUTPUT_RAW = 36

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from drivers.mavlink_pwm import mixer, models
@@ -30,7 +30,7 @@ def _wrap(a: float) -> float:
 
 @dataclass
 class BoardStatus:
-    """The board's heartbeat as last heard."""
+    """The board's heartbeat as last heard, its pre-arm state (SYS_STATUS) and the parameters it sent."""
 
     heard_at: float | None = None
     armed: bool = False
@@ -39,6 +39,22 @@ class BoardStatus:
     mav_type: int = 0
     autopilot: int = 0
     mavlink_version: int = 0
+    prearm_reported: bool = False  # the board's SYS_STATUS carries the pre-arm check bit
+    prearm_good: bool = False      # ... and says the checks pass
+    params: dict[str, float] = field(default_factory=dict)
+
+    def on_sys_status(self, m: Any) -> None:
+        """The pre-arm bit of SYS_STATUS: present and enabled while the board runs its arming checks,
+        healthy once they pass (MAV_SYS_STATUS_PREARM_CHECK [mavlink common.xml]; the recorded ArduPilot
+        session shows it unhealthy until the board could arm)."""
+        bit = models.SYS_STATUS_PREARM_CHECK
+        if m.onboard_control_sensors_present & bit:
+            self.prearm_reported = True
+            self.prearm_good = bool(m.onboard_control_sensors_health & bit)
+
+    def on_param_value(self, m: Any) -> None:
+        name = m.param_id if isinstance(m.param_id, str) else bytes(m.param_id).decode("ascii", "replace")
+        self.params[name.rstrip("\x00")] = float(m.param_value)
 
 
 @dataclass
@@ -101,7 +117,12 @@ class Telemetry:
     def _output(self, ch: int) -> int:
         return self.servo_us[ch - 1] if 0 < ch <= len(self.servo_us) else 0
 
+    def use_output_calibration(self, left: Any, right: Any) -> None:
+        """Read SERVO_OUTPUT_RAW back through these calibrations (the board's own scale, read at open)."""
+        self.config = replace(self.config, left=left, right=right)
+
     def _on_sys_status(self, m: Any, now: float) -> None:
+        self.status.on_sys_status(m)
         if m.voltage_battery not in (0, 65535):  # UINT16_MAX = not sent [mavlink common.xml]
             self.battery_voltage = m.voltage_battery / 1000.0
         if m.battery_remaining >= 0:
