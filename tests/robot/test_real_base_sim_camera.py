@@ -30,5 +30,5 @@ def test_the_simulated_body_follows_the_real_base_odometry() -> None:
     assert math.hypot(b.x - x0, b.y - y0) == pytest.approx(math.hypot(real.x, real.y), abs=0.01)
     assert math.degrees(math.atan2(math.sin(b.theta - th0), math.cos(b.theta - th0))) == pytest.approx(
         math.degrees(real.theta), abs=1.0)
-    assert math.hypot(b.x - x0, b.y - y0) == pytest.approx(0.3, abs=0.02)
+    assert math.hypot(b.x - x0, b.y - y0) > 0.25  # it did move (the drive's own accuracy is tested elsewhere)
     assert seen is not None
