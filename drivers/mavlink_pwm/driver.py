@@ -23,6 +23,7 @@ from drivers.mavlink_pwm.codec import key_from_secret, signing_timestamp
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.link import MavutilLink
 from drivers.mavlink_pwm.session import BoardLost, MavlinkPwmSession
+from drivers.mavlink_pwm.board_scale import BoardMixer
 from drivers.mavlink_pwm.telemetry import Telemetry
 from drivers.runner import Runner, RunnerFactory, ThreadedRunner
 from drivers.transport import Port, open_port
@@ -74,6 +75,7 @@ class MavlinkPwmBase(DriveBase):
         self.session = MavlinkPwmSession(config, name=self.name)
         self._tel = Telemetry(config, status=self.session.status)
         self._failure_stopped: BaseException | None = None
+        self._board_mixer: BoardMixer | None = None  # the board's own scale, when it gave one at open
 
     # ---- lifecycle -----------------------------------------------------------
     def _open(self) -> None:
@@ -100,6 +102,7 @@ class MavlinkPwmBase(DriveBase):
                 raise DeviceTimeout(f"{self.name}: the handshake with the board on {port.url} did not finish")
             if self.session.error is not None:
                 raise self.session.error
+            self._use_board_scale()
         except BaseException:
             self._release()
             raise
@@ -109,7 +112,18 @@ class MavlinkPwmBase(DriveBase):
         cfg = self.config
         commands = 2 + len(self.session.neutral)  # mode, arming, one DO_SET_SERVO per output
         return (cfg.connect_timeout + 2 * cfg.command_timeout * commands + cfg.command_timeout
-                + 2 * cfg.heartbeat_period + 1.0)
+                + 2 * cfg.heartbeat_period + 2 * cfg.param_timeout + cfg.prearm_timeout + 3.0)
+
+    def _use_board_scale(self) -> None:
+        """Mix by the board's own scale and read its outputs back by it (dead reckoning), if it gave one."""
+        scale, cfg = self.session.scale, self.config
+        if scale is None:
+            self._board_mixer = None
+            return
+        self._board_mixer = BoardMixer(scale, cfg.wheel_base)
+        with self._runner.lock:
+            self._tel.use_output_calibration(scale.output_calibration(cfg.left.channel),
+                                             scale.output_calibration(cfg.right.channel))
 
     def _release(self) -> None:
         runner, port = self._runner, self._port
@@ -186,6 +200,8 @@ class MavlinkPwmBase(DriveBase):
         with runner.lock:
             data = self.session.stop(self.clock.now())
             self._tel.commanded = (0.0, 0.0)
+        if self._board_mixer is not None:
+            self._board_mixer.reset()
         runner.send_urgent(data, supersedes="pulses")
 
     def _state_now(self) -> BaseState:
@@ -221,7 +237,10 @@ class MavlinkPwmBase(DriveBase):
         if cfg.mixing == "host":
             lu, ru = mixer.mix(v, w, cfg.wheel_base, cfg.left, cfg.right)
             return {cfg.left.channel: lu, cfg.right.channel: ru}
-        tu, su = mixer.board_channels(v, w, cfg.throttle, cfg.steering)
+        if self._board_mixer is not None:  # what the board honours: its dead zone, whole percents, speed scale
+            tu, su = self._board_mixer.channels(v, w)
+        else:
+            tu, su = mixer.board_channels(v, w, cfg.throttle, cfg.steering)
         return {cfg.throttle.channel: tu, cfg.steering.channel: su}
 
     def _extra(self) -> dict[str, Any]:

@@ -35,11 +35,16 @@ from typing import Any, Callable, Generator
 
 from drivers.errors import DeviceError, DeviceTimeout
 from drivers.mavlink_pwm import models
+from drivers.mavlink_pwm.board_scale import SPEED_PARAMS, BoardScale, param_names
 from drivers.mavlink_pwm.codec import MavCodec
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.telemetry import BoardStatus
 
 log = logging.getLogger(__name__)
+
+ARM_REASON_WAIT = 0.25  # s after a refused arming for the STATUSTEXT saying why (ArduPilot: 1.7 ms after the ACK)
+PREARM_REPORT_WAIT = 1.5  # s for a first SYS_STATUS saying whether the board reports its pre-arm checks
+PREARM_PROGRESS = 5.0  # s between "waiting for the pre-arm checks" lines
 
 SERVO_HINT = ("; DO_SET_SERVO only works on outputs whose SERVOn_FUNCTION is 0 (or 1, 51-66): set the motor "
               "outputs' functions to 0, or use method: rc-override with an ArduPilot skid-steer setup")
@@ -101,6 +106,8 @@ class MavlinkPwmSession:
         self.foreign: dict[tuple[int, int], int] = {}
         self.acks: dict[int, tuple[int, float]] = {}
         self.statustext: list[str] = []
+        self.statustext_count = 0  # every STATUSTEXT heard, so a wait can tell a new one from the last five
+        self.scale: BoardScale | None = None  # the board's own scale (ArduPilot parameters), read at open
         self.bytes_in = 0
         self.neutral = self._neutral()
         self.pulses: dict[int, int] = dict(self.neutral)
@@ -172,6 +179,12 @@ class MavlinkPwmSession:
         elif kind == "STATUSTEXT":
             text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("ascii", "replace")
             self.statustext = (self.statustext + [text.rstrip("\x00")])[-5:]
+            self.statustext_count += 1
+        elif kind == "SYS_STATUS":
+            self.status.on_sys_status(msg)
+        elif kind == "PARAM_VALUE":
+            self.status.on_param_value(msg)
+            return False
         return True
 
     def _on_heartbeat(self, m: Any, now: float) -> None:
@@ -291,10 +304,14 @@ class MavlinkPwmSession:
         log.info("%s: board system %s type %s autopilot %s mode %s %s on %s", self.name, self.target,
                  st.mav_type, st.autopilot, st.custom_mode, "armed" if st.armed else "disarmed", self.where)
         self._request_streams()
+        if cfg.mixing == "board" and cfg.board_scale and st.autopilot == models.MAV_AUTOPILOT_ARDUPILOTMEGA:
+            yield from self._read_scale()
         if cfg.mode is not None and st.custom_mode != cfg.mode:
             yield from self._command(models.CMD_DO_SET_MODE,
                                      (float(models.MODE_FLAG_CUSTOM_MODE_ENABLED), float(cfg.mode)),
                                      f"mode {models.ROVER_MODES.get(cfg.mode, cfg.mode)}")
+        if cfg.arm and not st.armed and not cfg.force_arm and cfg.prearm_timeout > 0:
+            yield from self._wait_prearm()
         if cfg.arm and not st.armed:
             force = float(models.ARM_FORCE_MAGIC) if cfg.force_arm else 0.0
             yield from self._command(models.CMD_COMPONENT_ARM_DISARM, (1.0, force), "arming")
@@ -310,16 +327,71 @@ class MavlinkPwmSession:
         self.ready = True
         self._events.append(Ready(self._now))
 
+    def _read_scale(self) -> _Script:
+        """Ask the board for its RC, output and speed-scale parameters; drive by them (board_scale.py)."""
+        cfg = self.config
+        names = (param_names(cfg.throttle.channel) + param_names(cfg.steering.channel)
+                 + param_names(cfg.left.channel, output=True) + SPEED_PARAMS)
+        params = self.status.params
+        for attempt in range(2):
+            missing = [n for n in names if n not in params]
+            for n in missing:
+                self._out += self.codec.param_request_read_bytes(self.target, cfg.target_component, n)
+            if (yield _Wait(lambda: all(n in params for n in names), self._now + cfg.param_timeout)):
+                break
+        try:
+            scale = BoardScale.from_params(params, cfg.throttle.channel, cfg.steering.channel, cfg.left.channel,
+                                           cfg.right.channel)
+        except KeyError as exc:
+            log.warning("%s: the board did not report %s within %.1f s; driving by the configured throttle and "
+                        "steering calibration instead of the board's own scale", self.name, exc.args[0],
+                        cfg.param_timeout)
+            return
+        except ValueError as exc:
+            raise DeviceError(f"{self.name}: the board's parameters give no usable scale: {exc}; fix them on the "
+                              "board, or set board_scale: false and calibrate throttle/steering here") from None
+        self.scale = scale
+        self.neutral = {cfg.throttle.channel: scale.throttle.trim, cfg.steering.channel: scale.steering.trim}
+        self.pulses = dict(self.neutral)
+        log.info("%s: driving by the board's own scale: %s", self.name, scale.describe())
+
+    def _wait_prearm(self) -> _Script:
+        """Wait, with progress, until the board's pre-arm checks pass (SYS_STATUS), up to prearm_timeout."""
+        cfg, st = self.config, self.status
+        if not st.prearm_reported:
+            yield _Wait(lambda: st.prearm_reported, self._now + PREARM_REPORT_WAIT)
+        if not st.prearm_reported or st.prearm_good:
+            return  # a board that does not report them: arming will tell
+        start = self._now
+        deadline = start + cfg.prearm_timeout
+        log.info("%s: the board's pre-arm checks are not passing yet; waiting up to %.0f s", self.name,
+                 cfg.prearm_timeout)
+        while not st.prearm_good:
+            if self._now >= deadline:
+                raise DeviceTimeout(f"{self.name}: the board's pre-arm checks did not pass within "
+                                    f"{cfg.prearm_timeout:.0f} s (prearm_timeout); last board messages: "
+                                    f"{self.statustext or 'none'}; fix what they say, wait longer, or "
+                                    "force_arm: true")
+            if not (yield _Wait(lambda: st.prearm_good, min(deadline, self._now + PREARM_PROGRESS))):
+                last = f"; the board says: {self.statustext[-1]}" if self.statustext else ""
+                log.info("%s: waiting for the board's pre-arm checks (%.0f s of %.0f s)%s", self.name,
+                         self._now - start, cfg.prearm_timeout, last)
+        log.info("%s: pre-arm checks passed after %.1f s", self.name, self._now - start)
+
     def _command(self, command: int, params: tuple[float, ...], what: str) -> _Script:
-        """A COMMAND_LONG confirmed by its ACK; one retry; a refusal is a clear error."""
+        """A COMMAND_LONG confirmed by its ACK; one retry; a refusal is a clear error, with the board's reason
+        (ArduPilot sends it as a STATUSTEXT just after a refused arming's ACK, so that is waited for)."""
         cfg = self.config
         for attempt in range(2):
             self.acks.pop(command, None)
             self._out += self.codec.command_long_bytes(self.target, cfg.target_component, command, params)
+            texts = self.statustext_count
             if (yield _Wait(lambda: command in self.acks, self._now + cfg.command_timeout)):
                 result = self.acks[command][0]
                 if result == models.RESULT_ACCEPTED:
                     return
+                if command == models.CMD_COMPONENT_ARM_DISARM and self.statustext_count == texts:
+                    yield _Wait(lambda: self.statustext_count > texts, self._now + ARM_REASON_WAIT)
                 hint = SERVO_HINT if command == models.CMD_DO_SET_SERVO else ""
                 raise DeviceError(f"{self.name}: board refused {what}: {models.MAV_RESULTS.get(result, result)}"
                                   f"{hint}; last board messages: {self.statustext or 'none'}")
@@ -369,7 +441,7 @@ class MavlinkPwmSession:
             return f"{head}: it kept reporting INITIALISING; wait for the board to finish booting"
         if self.foreign:
             heard = ", ".join(f"system {s} component {k}" for s, k in sorted(self.foreign))
-            return (f"{head}: heard only {heard}; set target_system to the board's SYSID_THISMAV "
+            return (f"{head}: heard only {heard}; set target_system to the board's MAV_SYSID "
                     f"(or 0 for the first vehicle heard)")
         if c.rejected:
             also = "" if c.signing else ", or is the board signing and we are not"

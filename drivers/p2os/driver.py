@@ -283,9 +283,10 @@ class P2OS(DriveBase, Speaker):
     def _apply_bumper_counts(self) -> None:
         if self._tracker is not None and self._robot_config:
             fb, rb = self._robot_config.get("front_bumps"), self._robot_config.get("rear_bumps")
-            if fb:
+            # 0 is an answer: no ring fitted (AMRISim's p3dx), so no bumpers, and the bumperless ranger stop
+            if fb is not None:
                 self._tracker.front_bumpers = int(fb)
-            if rb:
+            if rb is not None:
                 self._tracker.rear_bumpers = int(rb)
 
     def _native(self, v: float, w: float) -> tuple[int, int]:

@@ -31,7 +31,7 @@ def test_lockstep_session_failure_is_raised_naming_the_device_and_the_motors_go_
         r.driver.open()
         r.driver.drive(0.3, 0.0)
         r.run(1.0)
-        assert r.core.outputs[2] > 1600
+        assert r.core.outputs[2] > 1520  # forward: 0.3 m/s is 7.5 % of the board's scale
         explode_on(r.driver.session, b"BOOM")
         r.pair.write(b"BOOM")
         r.run(0.02)
@@ -62,7 +62,7 @@ def test_reader_thread_non_port_error_is_raised_naming_the_device_and_the_motors
     try:
         drv.open()
         drv.drive(0.4, 0.0)
-        assert drv.wait_for(lambda st: len(st.extra["servo_us"]) >= 3 and st.extra["servo_us"][2] > 1600, 5.0)
+        assert drv.wait_for(lambda st: len(st.extra["servo_us"]) >= 3 and st.extra["servo_us"][2] > 1520, 5.0)
         port.armed = True
         tick = threading.Event()  # never set: its timed wait paces the polling below
         with pytest.raises(DeviceFailed, match="mavlink-pwm.*ValueError") as info:

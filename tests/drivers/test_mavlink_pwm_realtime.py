@@ -24,7 +24,7 @@ def server(*argv: str):
 
 def forward_outputs(st) -> bool:
     s = st.extra["servo_us"]
-    return len(s) >= 3 and s[0] > 1600 and s[2] > 1600
+    return len(s) >= 3 and s[0] > 1520 and s[2] > 1520  # 0.4 m/s is 10 % of the board's 4 m/s: 1550 us
 
 
 @pytest.mark.parametrize("where", ["pty", "udp"])

@@ -61,7 +61,9 @@ def test_driver_reads_a_real_boards_session():
         pair.read()
         pair.settle()
 
-    cfg = MavlinkPwmConfig(port="(replay)", arm=False, mode=None, stream_rate_hz=0, heartbeat_timeout=3.0)
+    # a recording cannot answer the parameter requests for the board's scale: the configured calibration it is
+    cfg = MavlinkPwmConfig(port="(replay)", arm=False, mode=None, stream_rate_hz=0, heartbeat_timeout=3.0,
+                           board_scale=False)
     drv = MavlinkPwmBase(cfg, clock, port=port, runner=lockstep(pump))
     drv.open()
     # It waited for the board to leave INITIALISING (custom_mode 16) before calling it ready.
@@ -116,7 +118,7 @@ def test_a_mavlink1_board_is_answered_in_mavlink1():
         sent.extend(pair.read())
         pair.settle()
 
-    cfg = MavlinkPwmConfig(port="(v1)", arm=False, mode=None, stream_rate_hz=0)
+    cfg = MavlinkPwmConfig(port="(v1)", arm=False, mode=None, stream_rate_hz=0, board_scale=False)
     drv = MavlinkPwmBase(cfg, clock, port=port, runner=lockstep(pump))
     drv.open()
     before = len(sent)
