@@ -82,6 +82,8 @@ class Telemetry:
         self._yaw: float | None = None
         self._yaw_at: float | None = None
         self._readback = False
+        self._prefer_commanded = False  # set with the board's scale: see use_output_calibration
+        self._outputs_idle = False      # the read-back shows both motor outputs at their trim
 
     # ---- input -----------------------------------------------------------
     def handle(self, msg: Any, now: float) -> None:
@@ -113,13 +115,21 @@ class Telemetry:
         if lu and ru:  # 0 = output not driven
             self._v, self._w = mixer.unmix(lu, ru, cfg.wheel_base, cfg.left, cfg.right)
             self._readback = True
+            self._outputs_idle = lu == cfg.left.neutral_us and ru == cfg.right.neutral_us
 
     def _output(self, ch: int) -> int:
         return self.servo_us[ch - 1] if 0 < ch <= len(self.servo_us) else 0
 
     def use_output_calibration(self, left: Any, right: Any) -> None:
-        """Read SERVO_OUTPUT_RAW back through these calibrations (the board's own scale, read at open)."""
+        """Read SERVO_OUTPUT_RAW back through these calibrations (the board's own scale, read at open).
+
+        With the board's scale the driver dithers between whole percents faster than SERVO_OUTPUT_RAW is
+        sampled, so one read-back is biased to one side of the dither; the commanded speed is then the better
+        mean, and the read-back only says when the board is not driving at all (both outputs at trim:
+        disarmed, HOLD, a failsafe, an expired override), which counts as stopped.
+        """
         self.config = replace(self.config, left=left, right=right)
+        self._prefer_commanded = True
 
     def _on_sys_status(self, m: Any, now: float) -> None:
         self.status.on_sys_status(m)
@@ -179,7 +189,7 @@ class Telemetry:
         if dt <= 0:
             return
         self._dr_time = now
-        v, w = (self._v, self._w) if self._readback else self.commanded
+        v, w = self._speeds()
         p = self._pose
         th = self._yaw if (self._yaw is not None) else p.theta
         if abs(w) < 1e-9:
@@ -189,6 +199,11 @@ class Telemetry:
             x = p.x + v / w * (math.sin(th2) - math.sin(th))
             y = p.y - v / w * (math.cos(th2) - math.cos(th))
         self._pose = Pose2D(x, y, _wrap(th + w * dt))
+
+    def _speeds(self) -> tuple[float, float]:
+        if self._prefer_commanded:
+            return (0.0, 0.0) if self._readback and self._outputs_idle else self.commanded
+        return (self._v, self._w) if self._readback else self.commanded
 
     # ---- output ------------------------------------------------------------
     def board_pose_fresh(self, now: float) -> bool:
@@ -205,7 +220,7 @@ class Telemetry:
             pose, source = Pose2D(self._ned[0], self._ned[1], _wrap(theta)), "board"
         else:
             pose, source = self._pose, "dead-reckoning"
-        v, w = (self._v, self._w) if self._readback else self.commanded
+        v, w = self._speeds()
         st = self.status
         ex = {"servo_us": self.servo_us, "armed": st.armed, "mode": st.custom_mode,
               "mode_name": models.ROVER_MODES.get(st.custom_mode, str(st.custom_mode)),
