@@ -127,6 +127,16 @@ class BoardScale:
                                   min_us=self.output_min, max_us=self.output_max,
                                   speed_per_us=self.full_speed / (self.output_max - self.output_trim))
 
+    def speeds(self, throttle_us: int, steering_us: int, wheel_base: float) -> tuple[float, float]:
+        """(v m/s, w rad/s) the board gives for these pulses: its whole values, its skid mix, its scale."""
+        t = self.throttle.value(throttle_us) / THROTTLE_HIGH
+        s = self.steering.value(steering_us) / STEERING_HIGH
+        total = abs(t) + abs(s)
+        if total > 1.0:
+            t, s = t / total, s / total
+        left, right = (t + s) * self.full_speed, (t - s) * self.full_speed
+        return (left + right) / 2.0, (right - left) / wheel_base
+
     def describe(self) -> str:
         t = self.throttle
         return (f"throttle RC {t.min}/{t.trim}/{t.max} us, dead zone {t.dead_zone} us, "

@@ -183,9 +183,14 @@ class MavlinkPwmBase(DriveBase):
         if not self._opened or runner is None:
             raise DeviceError(f"{self.name}: drive() before open()")
         pulses = self._mix(v, w)
+        bm = self._board_mixer
+        if bm is not None:  # what these pulses really give on the board (whole percents), for dead reckoning
+            cfg = self.config
+            v, w = bm.scale.speeds(pulses[cfg.throttle.channel], pulses[cfg.steering.channel], cfg.wheel_base)
         with runner.lock:
             data = self.session.set_pulses(pulses, self.clock.now())
             if data:
+                self._tel.advance(self.clock.now())  # the old speed up to now, the new one from now on
                 self._tel.commanded = (v, w)
         runner.send(data, key="pulses")
 
@@ -199,6 +204,7 @@ class MavlinkPwmBase(DriveBase):
             return
         with runner.lock:
             data = self.session.stop(self.clock.now())
+            self._tel.advance(self.clock.now())
             self._tel.commanded = (0.0, 0.0)
         if self._board_mixer is not None:
             self._board_mixer.reset()

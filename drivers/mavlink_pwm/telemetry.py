@@ -124,9 +124,10 @@ class Telemetry:
         """Read SERVO_OUTPUT_RAW back through these calibrations (the board's own scale, read at open).
 
         With the board's scale the driver dithers between whole percents faster than SERVO_OUTPUT_RAW is
-        sampled, so one read-back is biased to one side of the dither; the commanded speed is then the better
-        mean, and the read-back only says when the board is not driving at all (both outputs at trim:
-        disarmed, HOLD, a failsafe, an expired override), which counts as stopped.
+        sampled, so one read-back is biased to one side of the dither; the driver then sets `commanded` to
+        what each pulse it sends gives on the board, integrated over the time it is in force, and the
+        read-back only says when the board is not driving at all (both outputs at trim: disarmed, HOLD, a
+        failsafe, an expired override), which counts as stopped.
         """
         self.config = replace(self.config, left=left, right=right)
         self._prefer_commanded = True

@@ -78,3 +78,14 @@ def test_param_request_read_bytes_decode() -> None:
     assert msg.get_type() == "PARAM_REQUEST_READ" and msg.param_id == "RC3_DZ" and msg.param_index == -1
     with pytest.raises(ValueError):
         MavCodec().param_request_read_bytes(1, 1, "A" * 17)
+
+
+def test_speeds_of_pulses_invert_the_mix() -> None:
+    s = scale()
+    assert s.speeds(1800, 1500, 0.3) == pytest.approx((2.28, 0.0))  # the trace's plateau
+    v, w = s.speeds(1500, 1700, 0.3)  # steering right: clockwise
+    assert v == pytest.approx(0.0) and w == pytest.approx(-2 * 0.3616 * 4.0 / 0.3, rel=1e-3)
+    m = BoardMixer(s, 0.3)
+    t, st_ = m.channels(0.5, 0.4)
+    v, w = s.speeds(t, st_, 0.3)
+    assert v == pytest.approx(0.5, abs=0.04) and w == pytest.approx(0.4, abs=0.06)
