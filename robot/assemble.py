@@ -132,6 +132,10 @@ def build_world(cfg: RobotConfig, world_file: str | Path | None, seed: int | Non
         b = cfg.base
         body = DiffDriveBody(wheel_base=b.wheel_base, radius=b.radius, max_v=b.max_v, max_w=b.max_w,
                              max_accel=b.max_accel, max_angular_accel=b.max_angular_accel)
+    elif cfg.base.type == "mavlink-pwm":
+        # the board mixes wheel speeds; the simulated body has the track of the robot the config describes,
+        # so a turn rate the driver asks for is the one the body turns at (as tests/drivers' rig does)
+        body = DiffDriveBody(wheel_base=cfg.base.wheel_base)
     m = cfg.camera_mount
     head = CameraHead(height=m.height, forward=m.forward, tilt=math.radians(m.tilt_deg))
     return World(spec, seed=cfg.sim.seed if seed is None else seed, body=body, head=head), spec

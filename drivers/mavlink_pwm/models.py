@@ -58,6 +58,7 @@ RC_RELEASE_9_18 = 65534
 ARDUPILOT_OVERRIDE_TIMEOUT = 3.0
 
 # Message ids the driver asks streams for [mavlink common.xml].
+PILOT_INPUT_MODES = (0, 1, 3)  # Rover MANUAL, ACRO, STEERING: the motors follow pilot input (sheet 5.5)
 MSG_SYS_STATUS = 1
 SYS_STATUS_PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK in onboard_control_sensors_* [common.xml]
 MSG_ATTITUDE = 30

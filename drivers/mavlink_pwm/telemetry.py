@@ -83,7 +83,6 @@ class Telemetry:
         self._yaw_at: float | None = None
         self._readback = False
         self._prefer_commanded = False  # set with the board's scale: see use_output_calibration
-        self._outputs_idle = False      # the read-back shows both motor outputs at their trim
 
     # ---- input -----------------------------------------------------------
     def handle(self, msg: Any, now: float) -> None:
@@ -115,7 +114,6 @@ class Telemetry:
         if lu and ru:  # 0 = output not driven
             self._v, self._w = mixer.unmix(lu, ru, cfg.wheel_base, cfg.left, cfg.right)
             self._readback = True
-            self._outputs_idle = lu == cfg.left.neutral_us and ru == cfg.right.neutral_us
 
     def _output(self, ch: int) -> int:
         return self.servo_us[ch - 1] if 0 < ch <= len(self.servo_us) else 0
@@ -125,9 +123,10 @@ class Telemetry:
 
         With the board's scale the driver dithers between whole percents faster than SERVO_OUTPUT_RAW is
         sampled, so one read-back is biased to one side of the dither; the driver then sets `commanded` to
-        what each pulse it sends gives on the board, integrated over the time it is in force, and the
-        read-back only says when the board is not driving at all (both outputs at trim: disarmed, HOLD, a
-        failsafe, an expired override), which counts as stopped.
+        what each pulse it sends gives on the board, integrated over the time it is in force; a board that is
+        not driving by pilot input at all (disarmed, or in a mode that ignores it: HOLD after a failsafe)
+        counts as stopped. (An all-trim read-back is no sign of that: a dither below one percent is trim
+        half the time.)
         """
         self.config = replace(self.config, left=left, right=right)
         self._prefer_commanded = True
@@ -203,7 +202,9 @@ class Telemetry:
 
     def _speeds(self) -> tuple[float, float]:
         if self._prefer_commanded:
-            return (0.0, 0.0) if self._readback and self._outputs_idle else self.commanded
+            st = self.status
+            driving = st.armed and st.custom_mode in models.PILOT_INPUT_MODES
+            return self.commanded if driving else (0.0, 0.0)
         return (self._v, self._w) if self._readback else self.commanded
 
     # ---- output ------------------------------------------------------------

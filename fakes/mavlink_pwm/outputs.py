@@ -64,7 +64,9 @@ class ServoOutput:
 
     def pwm(self, fraction: float) -> int:
         f = max(-1.0, min(1.0, fraction))
-        return int(self.trim + f * ((self.max - self.trim) if f >= 0 else (self.trim - self.min)))
+        # the offset from trim is truncated toward zero, as the firmware's integer arithmetic does, so
+        # equal and opposite commands give equal and opposite pulses
+        return self.trim + int(f * ((self.max - self.trim) if f >= 0 else (self.trim - self.min)))
 
     def fraction(self, pwm: int) -> float:
         d = pwm - self.trim

@@ -106,3 +106,10 @@ def test_parameters_by_their_current_names() -> None:
     got = {m.param_id: m.param_value for _, m in g.of("PARAM_VALUE")}
     assert got == {"MAV_SYSID": 7.0, "RC3_DZ": 30.0, "RC1_DZ": 30.0, "RC3_TRIM": 1500.0, "RC3_MAX": 2000.0,
                    "CRUISE_SPEED": 2.0, "CRUISE_THROTTLE": 50.0}
+
+
+def test_equal_and_opposite_wheel_commands_give_equal_and_opposite_pulses() -> None:
+    from fakes.mavlink_pwm.outputs import ServoOutput
+    out = ServoOutput()
+    for f in (0.0213, 0.1, 0.3617, 0.999):
+        assert out.pwm(f) - 1500 == 1500 - out.pwm(-f)  # a turn in place must not creep backward
