@@ -83,6 +83,7 @@ class Telemetry:
         self._yaw_at: float | None = None
         self._readback = False
         self._prefer_commanded = False  # set with the board's scale: see use_output_calibration
+        self._stale_pose_logged = False
 
     # ---- input -----------------------------------------------------------
     def handle(self, msg: Any, now: float) -> None:
@@ -215,8 +216,16 @@ class Telemetry:
         """The state as of the newest packet (timestamp = its arrival time, or `now` before any)."""
         cfg = self.config
         use_board = cfg.pose_source != "dead-reckoning" and self.board_pose_fresh(now) and self._ned is not None
-        if cfg.pose_source == "board" and not use_board:
-            use_board = self._ned is not None
+        if cfg.pose_source in ("board", "auto") and not use_board and self._ned is not None:
+            # a board that gives a pose is not dead-reckoned behind its back when that pose goes stale (an
+            # estimate from pulses misses the vehicle's inertia and slip): the last pose is held, and said
+            use_board = True
+            if not self._stale_pose_logged:
+                self._stale_pose_logged = True
+                log.warning("the board's pose is %.1f s old; holding it rather than dead reckoning",
+                            now - (self._board_pose_at or now))
+        elif use_board:
+            self._stale_pose_logged = False
         if use_board:
             theta = self._yaw if self._yaw is not None else self._pose.theta
             pose, source = Pose2D(self._ned[0], self._ned[1], _wrap(theta)), "board"

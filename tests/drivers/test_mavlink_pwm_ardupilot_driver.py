@@ -114,3 +114,19 @@ def test_a_board_without_the_scale_parameters_falls_back_to_the_calibration(capl
         assert rig.driver.session.scale is None
     finally:
         rig.close()
+
+
+def test_a_board_that_gives_a_pose_is_not_dead_reckoned_when_it_goes_stale() -> None:
+    rig = Rig(world=world(), board=FakeBoardConfig(boot_time=0.0, board_pose=True))
+    try:
+        rig.driver.open()
+        rig.driver.drive(0.2, 0.0)
+        rig.run(1.0)
+        assert rig.driver.state().pose_source == "board"
+        rig.core.cfg.board_pose = False  # its estimator stops publishing (the SITL's EKF before an origin)
+        rig.driver.drive(0.2, 0.0)
+        rig.run(2.0)
+        st = rig.driver.state()
+        assert st.pose_source == "board"  # held, not silently replaced by an estimate from pulses
+    finally:
+        rig.close()
