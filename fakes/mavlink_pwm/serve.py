@@ -53,6 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sonar", action="append", type=int, default=[], metavar="ORIENTATION",
                         help="add an ultrasonic DISTANCE_SENSOR with this MAV_SENSOR_ORIENTATION "
                              "(0 forward, 2 right, 4 back, 6 left); repeat for more")
+    parser.add_argument("--prearm-time", type=float, default=0.0, metavar="S",
+                        help="refuse arming (FAILED, then the reason as STATUSTEXT) until S s after boot, with the "
+                             "pre-arm bit of SYS_STATUS unhealthy meanwhile, as a freshly booted ArduPilot does "
+                             "(about 26 s); default 0")
     parser.add_argument("--signing-key-file", default="", help="file holding the MAVLink 2 signing secret")
     parser.add_argument("--signing-key-env", default="", help="environment variable holding the secret")
 
@@ -64,7 +68,8 @@ def board_config(args: argparse.Namespace) -> FakeBoardConfig:
     sensors = [FakeSensor(id=i, orientation=o) for i, o in enumerate(args.sonar)]
     return FakeBoardConfig(sysid=args.sysid, gcs_sysid=args.gcs_sysid, frame=args.frame,
                            override_timeout=args.override_timeout, default_stream_hz=args.stream_hz,
-                           board_pose=args.board_pose, sensors=sensors, signing_key=key)
+                           board_pose=args.board_pose, sensors=sensors, signing_key=key,
+                           prearm_time=getattr(args, "prearm_time", 0.0))
 
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
