@@ -112,7 +112,8 @@ class MavlinkPwmConfig:
                                                             "LOCAL_POSITION_NED (0: ask nothing)", unit="Hz")
     ranges: list[RangeMount] = spec(default_factory=list, doc="mounting of DISTANCE_SENSOR ids")
     pose_source: Literal["auto", "board", "dead-reckoning"] = spec(
-        "auto", doc="auto: the board's LOCAL_POSITION_NED while it sends one, else dead reckoning")
+        "auto", doc="auto: the board's LOCAL_POSITION_NED once it sends one (a stale one is held, not "
+                   "dead-reckoned), dead reckoning before")
     signing_key_file: str = spec("", doc="file holding the MAVLink 2 signing secret (64 hex digits or a "
                                          "passphrase); empty: unsigned")
     signing_key_env: str = spec("", doc="name of an environment variable holding the signing secret")
