@@ -57,6 +57,8 @@ class SimpleFollow(Behaviour):
             return "cliff"
         if state.wheel_dropped:
             return "wheel drop"
+        if any(state.stalled):  # pushing something no sensor saw (a Pioneer without a bumper ring)
+            return "motor stall"
         for r in state.ranges:
             if r.distance is not None and abs(r.angle) < math.radians(30) and r.distance < self.cfg.stop_distance:
                 return f"range {r.distance:.2f} m ahead"

@@ -26,3 +26,13 @@ def test_stall_stops_at_once_and_waits_for_clear() -> None:
     assert b.state == "wait_on_obstacle" and cmd.v == 0.0 and cmd.w == 0.0
     run(1.2, (False, False))
     assert b.state in ("centre", "follow")
+
+
+def test_simple_follow_waits_on_a_stall_too() -> None:
+    from behaviours.simple_follow import SimpleFollow, SimpleFollowConfig
+
+    b = SimpleFollow(SimpleFollowConfig())
+    cmd = b.step(percept(0.2, target(0, 2.0)), BaseState(0.2), 0.2)
+    assert cmd.v > 0.0
+    cmd = b.step(percept(0.3, target(0, 2.0)), BaseState(0.3, stalled=(False, True)), 0.3)
+    assert b.state_name == "wait" and cmd.v == 0.0 and cmd.w == 0.0
