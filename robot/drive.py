@@ -11,7 +11,7 @@ should; whatever ends the move, the base is commanded to stop before
 anything is printed.
 
 Exit status: 0 when the move was completed, 3 when a sensor, Ctrl-C or the
-time limit stopped it early (with the reason on standard error), 2 for an
+time limit stopped it early, or it ran more than 5 % (and 2 cm or 2 deg) past the goal (with the reason on standard error), 2 for an
 error the CLI reports (bad port, lost device).
 """
 
@@ -44,6 +44,9 @@ RANGE_STOP = 0.3  # m: bases without bumpers stop when a ranger facing the motio
 RANGE_CONE = math.radians(35.0)  # rad either side of the direction of motion
 STARTUP = 0.3  # s: for the first reports to arrive before the start pose is taken
 SETTLE = 0.5  # s: after the stop, for the base to come to rest before the end pose is taken
+OVERSHOOT_FRACTION = 0.05  # of the move: further past the goal than this (and than the floors below) is a failure
+OVERSHOOT_M = 0.02
+OVERSHOOT_RAD = math.radians(2.0)
 
 
 @dataclass
@@ -196,6 +199,16 @@ def move(robot: Robot, forward: bool, amount: float, speed: float | None = None,
     _note(res.end, start, res)
     if not forward:
         res.turn = progress + _wrap(res.end.pose.theta - last_theta)  # and what it turned while settling
+    if res.done:
+        # passing the goal stopped the move, but a base that ran well past it did not do what was asked
+        # (a board that drives several times faster than commanded); its odometry says by how much
+        final = ((res.end.pose.x - start.pose.x) * c + (res.end.pose.y - start.pose.y) * s) if forward else res.turn
+        over = abs(final) - abs(goal)
+        if over > max(OVERSHOOT_FRACTION * abs(goal), OVERSHOOT_M if forward else OVERSHOOT_RAD):
+            unit, k = (" m", 1.0) if forward else (" deg", math.degrees(1.0))
+            res.done = False
+            res.why = (f"overshot: {abs(final) * k:.3f}{unit} for {abs(goal) * k:g}{unit} asked (is the base "
+                       "faster than commanded? check its speed scale)")
     return res
 
 

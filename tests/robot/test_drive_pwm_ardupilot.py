@@ -40,3 +40,14 @@ def test_turn_ninety_degrees_within_two() -> None:
     assert res.done, res.why  # the slow-down's last pulses no longer fall in the dead zone
     assert true_t == pytest.approx(90.0, abs=2.0)
     assert max(abs(w) for _, w in speeds) < math.radians(20.0) * 1.2  # asked 20 deg/s (default)
+
+
+def test_an_overshoot_is_not_counted_as_reached() -> None:
+    """The old m/s-per-us calibration on an ArduPilot board drives 4x too fast; with the board's own pose
+    the overshoot is measured, and the move fails saying so (it used to count as reached)."""
+    robot = build_robot(load_config(CONFIGS["pwm"], ["fake=true", "camera.fps=5", "base.board_scale=false",
+                                                     "base.pose_source=board"]))
+    with robot:
+        res = move(robot, True, 0.5, speed=0.3)
+    assert not res.done
+    assert res.why.startswith("overshot: ") and "check its speed scale" in res.why
