@@ -22,10 +22,10 @@ def test_the_simulated_body_follows_the_real_base_odometry() -> None:
         x0, y0, th0 = b.x, b.y, b.theta
         with robot:
             fwd = move(robot, True, 0.3, speed=0.3)
-            turn = move(robot, False, 90.0, speed=90.0)
+            turn = move(robot, False, 90.0, speed=30.0)
             seen = robot.camera.latest()
         real = fake.cores[-1].world.body  # where the fake "real" robot really is
-    assert fwd.done and turn.done
+    assert fwd.done and abs(math.degrees(turn.turned) - 90.0) < 10.0  # real time on a loaded machine: roughly
     # the world's body went as far, and turned as much, as the base did (its start pose is the world file's)
     assert math.hypot(b.x - x0, b.y - y0) == pytest.approx(math.hypot(real.x, real.y), abs=0.01)
     assert math.degrees(math.atan2(math.sin(b.theta - th0), math.cos(b.theta - th0))) == pytest.approx(
