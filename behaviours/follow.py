@@ -19,8 +19,9 @@ from transitions import Machine
 from behaviours.follow_config import FollowConfig
 from behaviours.pid import Pid
 from behaviours.shaping import Shaper
+from behaviours.target_track import TargetTrack, TrackPoint
 from behaviours.types import Behaviour, Command
-from drivers.types import BaseState, PanTiltLimits, PanTiltState
+from drivers.types import BaseState, DriveLimits, PanTiltLimits, PanTiltState
 from vision.types import Percept, TargetEstimate
 
 log = logging.getLogger(__name__)
@@ -56,7 +57,8 @@ class StateChange:
 class FollowBehaviour(Behaviour):
     """Percept and base state in, command out; no I/O, no globals."""
 
-    def __init__(self, config: FollowConfig, rate: float, head_limits: PanTiltLimits | None = None) -> None:
+    def __init__(self, config: FollowConfig, rate: float, head_limits: PanTiltLimits | None = None,
+                 drive_limits: DriveLimits | None = None) -> None:
         self.cfg = config
         self.rate = rate
         self.head_limits = head_limits
@@ -97,6 +99,23 @@ class FollowBehaviour(Behaviour):
         self._motion_prev: tuple[float, float, float] | None = None  # (time, world bearing, range)
         self.target_turn_rate = 0.0  # rad/s, the target's bearing rate seen from a still robot
         self.target_range_rate = 0.0  # m/s, how fast the target moves away
+        self.track = TargetTrack(velocity_filter=max(0.2, c.feedforward_filter))
+        self._label: str | None = None  # the followed target's class: re-acquire only the same
+        self._lost_side = 0.0  # +1 left, -1 right: where the target was heading when last seen
+        self._lost_moving = False
+        self.drive_limits: DriveLimits | None = None
+        self.chase_v = c.max_v
+        self.set_drive_limits(drive_limits)
+
+    def set_drive_limits(self, limits: DriveLimits | None) -> None:
+        """The base's own limits (known once it is open): the chase speed and the braking distance come from them."""
+        self.drive_limits = limits
+        c = self.cfg
+        top = limits.max_v if limits is not None else None
+        if c.chase_v is not None:
+            top = c.chase_v if top is None else min(c.chase_v, top)
+        self.chase_v = max(c.max_v, top) if top is not None else c.max_v
+        self.dist_pid.out_max = self.chase_v
 
     # ---- conditions (named in TRANSITIONS) -------------------------------
     def target_visible(self, event=None) -> bool:
@@ -123,6 +142,7 @@ class FollowBehaviour(Behaviour):
             self._clear_since = None
         if self.state == "search":
             self._sweeps_empty, self._body_turn_left, self._sweep_pan = 0, 0.0, None
+            self._sweep_dir = self._search_direction()
         phrase = self.cfg.speech.get(self.state)
         if phrase:
             self._say = phrase
@@ -145,6 +165,8 @@ class FollowBehaviour(Behaviour):
         self._predicted = t if t is not None and t.predicted else None
         if t is not None and t.predicted:
             t = None
+        if t is not None and self.state in ("search", "reacquire") and not self._matches(t, state):
+            t = None  # not the target's model (or far from where it should be): clutter, a twin
         self._target = t
         if t is not None:
             self._estimate_motion(percept.timestamp, t, state)
@@ -154,6 +176,46 @@ class FollowBehaviour(Behaviour):
             self._last_seen = self._now
             self._last_bearing = t.bearing
             self._heading_at_seen = state.pose.theta
+            if self.state in ("centre", "follow") and t.label:
+                self._label = t.label
+            if t.distance is not None:
+                self.track.observe(percept.timestamp, state.pose.x, state.pose.y, state.pose.theta, t.bearing,
+                                   t.distance)
+                self._note_heading(state)
+
+    def _matches(self, t: TargetEstimate, state: BaseState) -> bool:
+        """Whether a candidate seen while searching is the target: confident, same class, and (while
+        re-acquiring a track) near where the track says the target is."""
+        c = self.cfg
+        if t.confidence < c.reacquire_confidence:
+            return False
+        if self._label is not None and t.label and t.label != self._label:
+            return False
+        if self.state == "reacquire" and self.track.valid and t.distance is not None:
+            lost_for = max(0.0, self._now - self._last_seen)
+            p = self.track.predict(self._now, c.predict_time)
+            a = state.pose.theta + t.bearing
+            cx, cy = state.pose.x + t.distance * math.cos(a), state.pose.y + t.distance * math.sin(a)
+            # the range of a half-hidden target reads long: the gate grows with the range as well
+            gate = c.reacquire_gate + p.speed * lost_for + 0.3 * t.distance
+            if math.hypot(cx - p.x, cy - p.y) > gate:
+                return False
+        return True
+
+    def _note_heading(self, state: BaseState) -> None:
+        """Which side the target is moving toward, seen from the robot (for the search's first turn)."""
+        p = self.track.predict(self._now, 0.0)
+        self._lost_moving = p.speed > self.cfg.moving_speed
+        rx, ry = p.x - state.pose.x, p.y - state.pose.y
+        r = math.hypot(rx, ry)
+        lateral = (rx * p.vy - ry * p.vx) / r if r > 1e-6 else 0.0  # > 0: moving round the robot to its left
+        self._lost_side = math.copysign(1.0, lateral) if abs(lateral) > self.cfg.moving_speed / 2 else 0.0
+
+    def _search_direction(self) -> float:
+        """Start the search on the side the target was last moving toward; else where it was last seen."""
+        if self._lost_side:
+            return self._lost_side
+        return 1.0 if self._last_bearing >= 0 else -1.0
 
     def _estimate_motion(self, stamp: float, t: TargetEstimate, state: BaseState) -> None:
         """The target's own motion (world bearing rate, range rate), for feedforward: the loops then only correct."""
@@ -276,7 +338,12 @@ class FollowBehaviour(Behaviour):
         if s == "search":
             return self._search_command(state, head)
         if s == "reacquire":
-            b = self._predicted.bearing if self._predicted is not None else self.predicted_bearing()
+            if self._chasing_track():
+                return self._predict_command(state, head, "re-acquiring")
+            if self._lost_moving and self.track.valid:  # past the prediction's horizon: look where it ended
+                b = self._track_bearing(state)
+            else:
+                b = self._predicted.bearing if self._predicted is not None else self.predicted_bearing()
             w = math.copysign(min(self.cfg.reacquire_rate, abs(b) * self.cfg.turn.kp), b) if abs(b) > 0.02 else 0.0
             pan = self._head_hold(head)
             return Command(0.0, w, pan=pan, reason=f"looking where the target should be ({math.degrees(b):+.0f} deg)")
@@ -284,7 +351,9 @@ class FollowBehaviour(Behaviour):
 
     def _track_command(self, state: BaseState, head: PanTiltState | None) -> Command:
         c, t, now = self.cfg, self._target, self._now
-        if t is None:  # briefly unseen but not yet lost: hold still, keep the heading
+        if t is None:  # briefly unseen but not yet lost: go on toward a moving target's track, else hold still
+            if self.state == "follow" and self._chasing_track():
+                return self._predict_command(state, head, "target briefly unseen")
             return Command(0.0, 0.0, reason="target briefly unseen")
         pan = tilt = None
         if head is not None and self.head_limits is not None:
@@ -304,8 +373,58 @@ class FollowBehaviour(Behaviour):
         if self.state == "centre" or t.distance is None:
             return Command(0.0, w, pan=pan, tilt=tilt, reason="centring")
         v = self.dist_pid.update(0.0, c.distance - t.distance, now) + ff * self.target_range_rate
-        v = max(-c.max_reverse, min(c.max_v, v)) * max(0.0, math.cos(t.bearing))
+        v = max(-c.max_reverse, min(self._speed_cap(t.distance - c.distance, state), v)) * max(0.0, math.cos(t.bearing))
         return Command(v, w, pan=pan, tilt=tilt, reason=f"following at {t.distance:.2f} m")
+
+    def _speed_cap(self, error: float, state: BaseState) -> float:
+        """Forward speed limit: the cruise speed (max_v) near the set distance, rising to the chase speed as
+        the target pulls away or outruns the cruise speed; above cruise, never faster than lets the base
+        brake (at its own deceleration) before the obstacle stop distance."""
+        c = self.cfg
+        if self.chase_v <= c.max_v:
+            return c.max_v
+        share = min(1.0, max(0.0, error / c.chase_ramp))
+        cap = c.max_v + share * (self.chase_v - c.max_v)
+        if error > 0:
+            cap = max(cap, min(self.chase_v, self.target_range_rate + c.distance_pid.kp * error))
+        ahead = self._nearest_ahead(state)
+        if ahead is not None:
+            decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
+            room = max(0.0, ahead - c.obstacle.stop_distance - c.obstacle.clear_margin)
+            cap = min(cap, max(c.max_v, math.sqrt(2.0 * decel * room)))
+        return cap
+
+    def _nearest_ahead(self, state: BaseState) -> float | None:
+        cone = math.radians(self.cfg.obstacle.cone_deg)
+        near = [r.distance for r in state.ranges if r.distance is not None and abs(_wrap(r.angle)) <= cone]
+        return min(near) if near else None
+
+    def _chasing_track(self) -> bool:
+        """Whether to drive toward the predicted track: the target was moving when last seen, not long ago."""
+        c = self.cfg
+        return (c.predict_time > 0 and self._lost_moving and self.track.valid
+                and self._now - self._last_seen <= c.predict_time)
+
+    def _track_bearing(self, state: BaseState) -> float:
+        p = self.track.predict(self._now, self.cfg.predict_time)
+        return _wrap(math.atan2(p.y - state.pose.y, p.x - state.pose.x) - state.pose.theta)
+
+    def _predict_command(self, state: BaseState, head: PanTiltState | None, why: str) -> Command:
+        """Turn (head and body) and drive toward where the target's track says it is now."""
+        c = self.cfg
+        p: TrackPoint = self.track.predict(self._now, c.predict_time)
+        pose = state.pose
+        rx, ry = p.x - pose.x, p.y - pose.y
+        b = _wrap(math.atan2(ry, rx) - pose.theta)
+        d = math.hypot(rx, ry)
+        pan = None
+        if head is not None and self.head_limits is not None:
+            pan = b  # the head looks straight at the prediction (clamped to its range on the way out)
+        w = max(-c.max_w, min(c.max_w, c.turn.kp * b))
+        along = (p.vx * rx + p.vy * ry) / d if d > 1e-6 else 0.0  # the target's speed away from the robot
+        v = c.distance_pid.kp * (d - c.distance) + along
+        v = max(0.0, min(self._speed_cap(d - c.distance, state), v)) * max(0.0, math.cos(b))
+        return Command(v, w, pan=pan, reason=f"{why}: toward the predicted track ({math.degrees(b):+.0f} deg, {d:.1f} m)")
 
     def _head_base(self, axis: str, reported: float) -> float:
         """Where the head was last told to go: the next step adds to that, not to a reported position
@@ -321,7 +440,7 @@ class FollowBehaviour(Behaviour):
 
     def _search_command(self, state: BaseState, head: PanTiltState | None) -> Command:
         sc = self.cfg.search
-        direction = 1.0 if self._last_bearing >= 0 else -1.0
+        direction = self._search_direction()
         if sc.mode == "circle":
             return Command(sc.circle_speed, direction * sc.circle_speed / sc.circle_radius, reason="searching: circle")
         if sc.mode == "sweep" and head is not None and self.head_limits is not None:

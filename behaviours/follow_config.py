@@ -42,7 +42,7 @@ class FollowConfig:
 
     type: Literal["follow"] = "follow"
     distance: float = spec(1.0, gt=0.1, le=10.0, unit="m", doc="distance to hold (seed 002: 1 m)")
-    max_v: float = spec(0.2, gt=0.0, le=2.0, unit="m/s", doc="forward speed cap (seed 001: 0.2 m/s)")
+    max_v: float = spec(0.2, gt=0.0, le=2.0, unit="m/s", doc="cruise speed: the cap near the set distance (seed 001: 0.2 m/s); the target pulling away lifts it to chase_v")
     max_reverse: float = spec(0.1, ge=0.0, le=1.0, unit="m/s", doc="backing-up speed cap when too close")
     max_w: float = spec(1.2, gt=0.0, le=6.0, unit="rad/s", doc="turn rate cap")
     max_accel: float = spec(0.5, gt=0.0, le=10.0, unit="m/s^2")
@@ -66,6 +66,18 @@ class FollowConfig:
     feedforward_filter: float = spec(0.3, ge=0.0, le=5.0, unit="s", doc="smoothing time constant of the target-motion estimate")
     head_return_gain: float = spec(1.5, ge=0.0, le=20.0, unit="1/s", doc="with a PTZ head, body turn rate per rad of head pan")
     track_tilt: bool = spec(True, doc="with a PTZ head, also tilt to keep the target centred vertically")
+    chase_v: float | None = spec(None, gt=0.0, le=5.0, unit="m/s",
+                                 doc="top forward speed while the target pulls away (null: the base's own limit); "
+                                     "max_v is then the cruise speed near the set distance, not a cap")
+    chase_ramp: float = spec(0.4, gt=0.0, le=5.0, unit="m", doc="distance error over which the speed limit rises "
+                             "from max_v to chase_v")
+    predict_time: float = spec(2.0, ge=0.0, le=30.0, unit="s", doc="after losing a moving target, drive toward where "
+                               "its track (odometry + bearing + range) predicts it this long, then look on")
+    moving_speed: float = spec(0.1, ge=0.0, le=5.0, unit="m/s", doc="the target counts as moving above this speed")
+    reacquire_confidence: float = spec(0.3, ge=0.0, le=1.0, doc="search and re-acquire take only a candidate with "
+                                       "at least this confidence (its match to the target's model)")
+    reacquire_gate: float = spec(1.0, gt=0.0, le=50.0, unit="m", doc="re-acquire takes only a candidate within this "
+                                 "of the predicted position (plus the target's speed times the time lost)")
     search: SearchConfig = spec(default_factory=SearchConfig)
     obstacle: ObstacleConfig = spec(default_factory=ObstacleConfig)
     speech: dict[str, str] = spec(default_factory=dict, doc="phrase to say on entering a state, e.g. {search: 'Where are you?'}")

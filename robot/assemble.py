@@ -79,6 +79,8 @@ class Robot:
         for dev in self.devices:
             dev.open()
             self._opened.append(dev)
+        if hasattr(self.behaviour, "set_drive_limits"):  # a base's limits may come from its handshake (P2OS)
+            self.behaviour.set_drive_limits(self.base.limits)
 
     def stop_motion(self) -> None:
         for dev in (self.base, self.pantilt):
@@ -164,7 +166,7 @@ def build_robot(cfg: RobotConfig, world_file: str | Path | None = None, seed: in
         runner.devices.insert(0, BodyFromOdometry(world, base))
     devices += [d for d in (base, pantilt, camera) if d is not None]
     perception = build_perception(cfg, camera.intrinsics)
-    behaviour = build_behaviour(cfg, pantilt.limits if pantilt is not None else None)
+    behaviour = build_behaviour(cfg, pantilt.limits if pantilt is not None else None, base.limits)
     speaker = _build_speaker(cfg, base, simulated=runner is not None)
     if speaker is not None and speaker is not base:
         devices.append(speaker)
@@ -201,11 +203,12 @@ def build_perception(cfg: RobotConfig, intrinsics: Intrinsics) -> Any:
     raise ConfigError(f"perception.type: {p.type!r} has no builder")
 
 
-def build_behaviour(cfg: RobotConfig, head_limits: PanTiltLimits | None = None) -> Any:
+def build_behaviour(cfg: RobotConfig, head_limits: PanTiltLimits | None = None,
+                    drive_limits: DriveLimits | None = None) -> Any:
     b = cfg.behaviour
     if b.type == "follow":
         from behaviours.follow import FollowBehaviour
-        return FollowBehaviour(b, cfg.loop.rate, head_limits)
+        return FollowBehaviour(b, cfg.loop.rate, head_limits, drive_limits)
     if b.type == "simple-follow":
         from behaviours.simple_follow import SimpleFollow
         return SimpleFollow(b)
