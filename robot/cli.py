@@ -1,4 +1,4 @@
-"""The `robot` command: run, check, drive, fake, track, colours, states, tune, replay, snapshot, plot, teleop.
+"""The `robot` command: run, scenarios, check, drive, fake, track, colours, states, tune, replay, snapshot, plot, teleop.
 
 Every command takes --set path.to.key=value (repeatable, validated like the
 file), --log-level and --log-file. Errors a user can fix (a bad config, a
@@ -54,6 +54,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--view", default=None, metavar="[HOST:]PORT",
                    help="serve the live operator page (127.0.0.1 unless a host is given; then a token is required)")
     _common(r)
+
+    sc = sub.add_parser("scenarios", help="run the robot in N randomly drawn worlds and print the figures' spread")
+    sc.add_argument("config", nargs="?", default=None, help="platform config file (default configs/sim.yaml)")
+    sc.add_argument("--random", type=int, required=True, metavar="N", help="how many worlds to draw")
+    sc.add_argument("--seed", type=int, default=1, help="world i is drawn from seed S + i (default 1)")
+    sc.add_argument("--duration", type=float, default=40.0, help="simulated seconds per world (default 40)")
+    sc.add_argument("--jobs", type=int, default=2, help="worlds run at once, one process each (default 2)")
+    sc.add_argument("--json", default=None, metavar="FILE", help="also write the figures and every run as JSON")
+    sc.add_argument("--keep-worlds", default=None, metavar="DIR", help="write each drawn world file here")
+    _common(sc)
 
     c = sub.add_parser("check", help="validate a config and print it resolved; open each device and show it")
     c.add_argument("config", nargs="?", default=None)
@@ -177,6 +187,10 @@ def _dispatch(args: argparse.Namespace) -> int:
                       status=False if args.no_status else None, record=args.record, view=args.view,
                       record_format=args.record_format)
         return code
+    if args.command == "scenarios":
+        from robot.scenarios import scenarios
+        return scenarios(args.config, args.overrides, args.random, args.seed, args.duration, args.jobs,
+                         args.json, args.keep_worlds)
     if args.command == "check":
         from robot.check import check
         return check(args.config, args.overrides, open_devices=not args.no_open)
