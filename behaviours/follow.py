@@ -377,12 +377,12 @@ class FollowBehaviour(Behaviour):
         return Command(v, w, pan=pan, tilt=tilt, reason=f"following at {t.distance:.2f} m")
 
     def _speed_cap(self, error: float, state: BaseState) -> float:
-        """Forward speed limit: the cruise speed (max_v) near the set distance, rising to the chase speed as
-        the target pulls away or outruns the cruise speed; above cruise, never faster than lets the base
+        """Forward speed limit: the cruise speed (max_v) near the set distance or for a target that is not
+        moving away, rising to the chase speed as the target pulls away or outruns the cruise speed; above cruise, never faster than lets the base
         brake (at its own deceleration) before the obstacle stop distance."""
         c = self.cfg
-        if self.chase_v <= c.max_v:
-            return c.max_v
+        if self.chase_v <= c.max_v or self.target_range_rate <= c.moving_speed:
+            return c.max_v  # a target standing (or coming back) is approached at the cruise speed
         share = min(1.0, max(0.0, error / c.chase_ramp))
         cap = c.max_v + share * (self.chase_v - c.max_v)
         if error > 0:

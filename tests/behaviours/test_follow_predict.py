@@ -44,18 +44,35 @@ class Run:
         return self.cmd
 
 
+def pulling_away(t0: float, speed: float = 0.55):
+    """From time t0, walking straight away from a body that (in these scripts) does not move."""
+    return lambda t: seen(1.0 + speed * (t - t0), 0.0)
+
+
 def test_speed_rises_to_the_base_limit_when_the_target_pulls_away() -> None:
     r = Run()
     r.go(0.5, seen(1.0, 0.0))
     assert r.b.state == "follow"
-    cmd = r.go(4.0, seen(3.0, 0.0))  # 2 m beyond the set distance: chase
+    cmd = r.go(3.0, pulling_away(r.t))  # 2.6 m and going
     assert cmd.v == pytest.approx(0.6, abs=1e-3)  # the base's own 0.6 m/s, not max_v's 0.3
+
+
+def test_without_the_base_limits_max_v_still_caps() -> None:
+    r = Run(limits=None)
+    r.go(0.5, seen(1.0, 0.0))
+    assert r.go(3.0, pulling_away(r.t)).v == pytest.approx(0.3, abs=1e-6)
 
 
 def test_chase_v_caps_the_chase_below_the_base() -> None:
     r = Run(FollowConfig(max_v=0.3, chase_v=0.45))
     r.go(0.5, seen(1.0, 0.0))
-    assert r.go(4.0, seen(3.0, 0.0)).v == pytest.approx(0.45, abs=1e-3)
+    assert r.go(3.0, pulling_away(r.t)).v == pytest.approx(0.45, abs=1e-3)
+
+
+def test_a_far_target_standing_still_is_approached_at_the_cruise_speed() -> None:
+    r = Run()
+    r.go(0.5, seen(1.0, 0.0))
+    assert r.go(3.0, seen(3.0, 0.0)).v == pytest.approx(0.3, abs=1e-6)
 
 
 def test_near_the_set_distance_the_cruise_speed_still_caps() -> None:
@@ -68,7 +85,7 @@ def test_near_the_set_distance_the_cruise_speed_still_caps() -> None:
 def test_chase_slows_for_an_obstacle_ahead_so_it_can_still_stop() -> None:
     r = Run()
     r.go(0.5, seen(1.0, 0.0))
-    cmd = r.go(4.0, seen(3.0, 0.0), front=0.55)  # 0.05 m of room beyond stop + margin: brakes from 0.28 m/s
+    cmd = r.go(3.0, pulling_away(r.t), front=0.55)  # 0.05 m of room beyond stop + margin: brakes from 0.28 m/s
     assert cmd.v <= 0.3 + 1e-6
 
 
