@@ -122,3 +122,17 @@ def test_stage_clock_charges_each_interval_to_the_innermost_stage():
     clock.finish()
     assert clock.cpu == {"other": 1.0 + 5.0, "a": 2.0 + 4.0, "b": 3.0}
     assert clock.calls == {"a": 1, "b": 1}
+def test_scenario_bench_rows_and_verdict_from_a_report():
+    from bench.bench_scenarios import row, verdict
+    from robot.scenarios import distribution
+
+    runs = [{"seed": s, "within_tolerance_share": v, "longest_loss_s": l, "times_lost": 1, "time_to_acquire_s": 1.0,
+             "distance_error_m.median": 0.1, "bearing_error_deg.median": 2.0, "time_factor": 3.0}
+            for s, v, l in ((1, 0.95, 0.5), (2, 0.6, 3.5), (3, 0.92, 1.0))]
+    report = {"config": "configs/sim.yaml", "worlds": 3, "metrics": distribution(runs), "runs": runs,
+              "lost_over_3s": [2], "never_acquired": []}
+    text = row(report, 90.0)
+    assert text.startswith("| sim.yaml | 3 | 0.92 |") and "(seed 2)" in text and "| 1.5 |" in text
+    miss = verdict(report)
+    assert any("p10" in m for m in miss) and any("[2]" in m for m in miss)
+    assert not any("median" in m for m in miss)
