@@ -4,7 +4,7 @@
 # In simulation (the real Kobuki driver against the byte-level fake over a pty, the RGB-D
 # camera rendered): robot run configs/kobuki.yaml --set fake=true
 name: kobuki
-description: Kobuki base with an RGB-D camera, CIE L*a*b* colour target, distance from depth.
+description: Kobuki base with an RGB-D camera, HSV colour target, distance from depth.
 base:
   type: kobuki
   port: /dev/kobuki          # the udev rule from kobuki_ftdi; else /dev/ttyUSB0
@@ -25,12 +25,16 @@ pantilt:
 perception:
   type: tracking
   target:
+    # HSV (OpenCV: H 0-180, S and V 0-255): light level and shading move V (and a little S), not H, so one
+    # class holds from brightness 0.4 to 1.5 (in 40 drawn worlds, robot scenarios' distributions: the Lab
+    # class found the visible ball in 56 % of frames, this one in 99 %); H +-5 (10 deg) keeps hues
+    # 12 deg or more away out.
     colours:
       - name: ball
-        space: lab
-        centre: [81.8, 178.9, 164.3]
-        lower: [60.0, 16.0, 14.0]   # lightness widened: shading and highlights move L, not a/b
-        upper: [80.0, 16.0, 14.0]
+        space: hsv
+        centre: [0.0, 210.0, 150.0]   # red wraps: H 175-180 and 0-5
+        lower: [5.0, 70.0, 120.0]
+        upper: [5.0, 45.0, 105.0]
     min_area: 40
     shape: round
   tracker: kalman

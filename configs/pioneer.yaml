@@ -9,7 +9,7 @@
 # In simulation (the real P2OS and VISCA drivers against their byte-level fakes over ptys,
 # the camera rendered): robot run configs/pioneer.yaml --set fake=true
 name: pioneer
-description: Pioneer 2-DX with a Sony EVI-D30 PTZ camera, RGB colour target.
+description: Pioneer 2-DX with a Sony EVI-D30 PTZ camera, HSV colour target (seed 000: RGB).
 base:
   type: p2os
   port: /dev/ttyS0          # the controller's HOST serial port (a USB adapter: /dev/ttyUSB0)
@@ -36,12 +36,15 @@ pantilt:
 perception:
   type: tracking
   target:
+    # Seed 000 thresholded R, G, B (space: rgb, a centre and two tolerances per channel); the same
+    # centre-and-tolerances class in HSV holds across light levels, which RGB thresholds do not
+    # (brightness scales every RGB channel). H +-5 (10 deg) keeps hues 12 deg or more away out.
     colours:
       - name: ball
-        space: rgb          # seed 000: a centre and two thresholds per channel
-        centre: [150.0, 20.0, 20.0]   # R, G, B (learnt with robot colours --space rgb, widened)
-        lower: [70.0, 20.0, 20.0]
-        upper: [105.0, 40.0, 40.0]
+        space: hsv
+        centre: [0.0, 210.0, 150.0]   # red wraps: H 175-180 and 0-5
+        lower: [5.0, 70.0, 120.0]
+        upper: [5.0, 45.0, 105.0]
     min_area: 6
     shape: round
   tracker: kalman

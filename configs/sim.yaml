@@ -27,13 +27,16 @@ pantilt:
 perception:
   type: tracking
   target:
-    # learnt from a rendered frame with: robot colours frame.png --box 150,134,20,20 --space lab
+    # HSV (OpenCV: H 0-180, S and V 0-255): light level and shading move V (and a little S), not H, so one
+    # class holds from brightness 0.4 to 1.5 (in 40 drawn worlds, robot scenarios' distributions: the Lab
+    # class found the visible ball in 59 % of frames, this one in 99 %); H +-5 (10 deg) keeps hues
+    # 12 deg or more away out.
     colours:
       - name: ball
-        space: lab
-        centre: [81.8, 178.9, 164.3]
-        lower: [60.0, 16.0, 14.0]   # lightness widened: shading and highlights move L, not a/b
-        upper: [80.0, 16.0, 14.0]
+        space: hsv
+        centre: [0.0, 210.0, 150.0]   # red wraps: H 175-180 and 0-5
+        lower: [5.0, 70.0, 120.0]
+        upper: [5.0, 45.0, 105.0]
     min_area: 12
     shape: round
   tracker: kalman

@@ -136,3 +136,14 @@ def test_scenario_bench_rows_and_verdict_from_a_report():
     miss = verdict(report)
     assert any("p10" in m for m in miss) and any("[2]" in m for m in miss)
     assert not any("median" in m for m in miss)
+
+
+def test_colour_world_bench_counts_frames_of_a_few_worlds():
+    from bench.bench_colour_worlds import evaluate
+
+    found, seen, others = evaluate("configs/sim.yaml", worlds=2)
+    assert 0 < seen <= 8 and 0 <= found <= seen and others >= 0
+    none, seen2, _ = evaluate("configs/sim.yaml", [
+        "perception.target.colours=[{name: x, space: hsv, centre: [60, 210, 150], lower: [2, 10, 10], upper: [2, 10, 10]}]"],
+        worlds=2)
+    assert seen2 == seen and none == 0  # a green class never finds the red ball
