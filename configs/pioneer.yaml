@@ -9,7 +9,7 @@
 # In simulation (the real P2OS and VISCA drivers against their byte-level fakes over ptys,
 # the camera rendered): robot run configs/pioneer.yaml --set fake=true
 name: pioneer
-description: Pioneer 2-DX with a Sony EVI-D30 PTZ camera, HSV colour target (seed 000: RGB).
+description: Pioneer 2-DX with a Sony EVI-D30 PTZ camera, HSV colour target (seed 000 used RGB).
 base:
   type: p2os
   port: /dev/ttyS0          # the controller's HOST serial port (a USB adapter: /dev/ttyUSB0)

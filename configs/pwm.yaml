@@ -5,7 +5,7 @@
 # In simulation (the real MAVLink driver against the fake board over a pty, the webcam
 # rendered): robot run configs/pwm.yaml --set fake=true
 name: pwm
-description: PWM motor board over MAVLink with a webcam, HSV shirt colour (seed 002: YUV), ultrasonic stop.
+description: PWM motor board over MAVLink with a webcam, HSV shirt colour (seed 002 used YUV), ultrasonic stop.
 base:
   type: mavlink-pwm
   port: /dev/ttyACM0        # the board's USB port; or udpin:0.0.0.0:14550 for a telemetry radio
