@@ -420,7 +420,10 @@ class FollowBehaviour(Behaviour):
         pan = None
         if head is not None and self.head_limits is not None:
             pan = b  # the head looks straight at the prediction (clamped to its range on the way out)
-        w = max(-c.max_w, min(c.max_w, c.turn.kp * b))
+        # the prediction's own bearing rate (its speed across the line of sight over its range) as feedforward:
+        # a target passing close by sweeps round faster than the bearing error alone would turn the body
+        across = (rx * p.vy - ry * p.vx) / (d * max(d, c.distance / 2)) if d > 1e-6 else 0.0
+        w = max(-c.max_w, min(c.max_w, c.turn.kp * b + c.feedforward * across))
         along = (p.vx * rx + p.vy * ry) / d if d > 1e-6 else 0.0  # the target's speed away from the robot
         v = c.distance_pid.kp * (d - c.distance) + along
         v = max(0.0, min(self._speed_cap(d - c.distance, state), v)) * max(0.0, math.cos(b))

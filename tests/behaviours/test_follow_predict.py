@@ -184,3 +184,18 @@ def test_reacquire_ignores_a_twin_far_from_the_prediction() -> None:
     assert r.b.state == "reacquire"
     r.go(0.1, seen(1.5, 0.1, tid=3))
     assert r.b.state in ("centre", "follow")
+
+
+def test_a_target_passing_close_by_is_turned_after_faster_than_the_bearing_alone_would() -> None:
+    # hidden as it crosses 1 m ahead at 0.5 m/s: the prediction sweeps round at about 0.5 rad/s
+    def close(t: float) -> TargetEstimate:
+        return seen(1.0, -0.5 + 0.5 * t)
+
+    turns = []
+    for ff in (1.0, 0.0):
+        r = Run(FollowConfig(max_v=0.3, feedforward=ff))
+        r.go(1.0, close)
+        r.go(0.35, None)
+        assert r.b.state == "reacquire" and "predicted track" in r.cmd.reason
+        turns.append(r.cmd.w)
+    assert turns[0] > turns[1] + 0.2
