@@ -222,7 +222,10 @@ def _run_one(job: tuple[str, list[str], int, float, str | None]) -> dict[str, An
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(keep) / f"world-{world_seed}.yaml" if keep else Path(tmp) / f"world-{world_seed}.yaml"
         path.write_text(f"# robot scenarios: random world, seed {world_seed}\n" + yaml.safe_dump(world, sort_keys=False, default_flow_style=None))
-        code, summary = run(cfg, str(path), world_seed, duration, out=io.StringIO(), status=False)
+        try:
+            code, summary = run(cfg, str(path), world_seed, duration, out=io.StringIO(), status=False)
+        except Exception as exc:  # one world that cannot even be assembled must not lose the others' figures
+            code, summary = 2, {"exit_reason": f"error: {type(exc).__name__}: {exc}"}
     row: dict[str, Any] = {"seed": world_seed, "exit_code": code, "exit_reason": summary.get("exit_reason"),
                            "target_speed_m_s": world["targets"][0]["path"]["speed"],
                            "occlusions": len(world["occluders"]), "distractors": len(world["distractors"]),
@@ -298,7 +301,7 @@ def scenarios(config: str | None, overrides: list[str], n: int, seed: int, durat
     report: dict[str, Any] = {
         "config": path, "platform": cfg.name, "seed": seed, "worlds": n, "duration_s": duration,
         "metrics": distribution(rows),
-        "never_acquired": [r["seed"] for r in rows if r.get("time_to_acquire_s") is None],
+        "never_acquired": [r["seed"] for r in rows if r.get("time_to_acquire_s") is None and r["exit_code"] in (0, 130)],
         "lost_over_3s": [r["seed"] for r in rows if (r.get("longest_loss_s") or 0.0) > 3.0],
         "failed": [r["seed"] for r in rows if r["exit_code"] not in (0, 130)],
         "runs": rows,
