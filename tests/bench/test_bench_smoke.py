@@ -122,6 +122,8 @@ def test_stage_clock_charges_each_interval_to_the_innermost_stage():
     clock.finish()
     assert clock.cpu == {"other": 1.0 + 5.0, "a": 2.0 + 4.0, "b": 3.0}
     assert clock.calls == {"a": 1, "b": 1}
+
+
 def test_scenario_bench_rows_and_verdict_from_a_report():
     from bench.bench_scenarios import row, verdict
     from robot.scenarios import distribution
