@@ -39,6 +39,8 @@ METRICS: tuple[tuple[str, str], ...] = (
     ("time_to_acquire_s", "high"),
     ("distance_error_m.median", "high"),
     ("bearing_error_deg.median", "high"),
+    ("target_in_view_share", "low"),
+    ("reacquire_time_s.worst", "high"),
 )
 MARGIN = 0.7  # m: waypoints and the robot's start keep this far from the walls
 
