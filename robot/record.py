@@ -303,6 +303,9 @@ class Recorder:
         try:
             self._writer.add_metadata("recording", {"ticks": str(self.ticks), "dropped": str(self.dropped),
                                                     "frames": str(self.frames), "errors": str(self.errors)})
+            drive = getattr(self.behaviour, "drive_limits", None)
+            if drive is not None:  # as the behaviour used them: a base's limits may come from its handshake
+                self._writer.add_metadata("behaviour", {"drive_limits": json.dumps(dataclasses.asdict(drive))})
             self._writer.finish()
         finally:
             self._file.close()

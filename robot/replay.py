@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Mapping, TextIO
 
 from drivers.errors import ConfigError, RobotError
-from drivers.types import Frame, Intrinsics, PanTiltLimits, PanTiltState
+from drivers.types import DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
 from robot.mcap_read import decode_depth, decode_image, read_recording
 from robot.tickdata import base_from_dict, command_to_dict, head_from_dict
 
@@ -165,7 +165,8 @@ def replay(path: str, config: str | None = None, overrides: list[str] | None = N
     limits_meta = rec.metadata.get("devices", {}).get("pantilt_limits")
     head_limits = PanTiltLimits(**json.loads(limits_meta)) if limits_meta else None
     perception = build_perception(cfg, intr)
-    behaviour = build_behaviour(cfg, head_limits)
+    drive_meta = rec.metadata.get("behaviour", {}).get("drive_limits")  # none in recordings before the chase
+    behaviour = build_behaviour(cfg, head_limits, DriveLimits(**json.loads(drive_meta)) if drive_meta else None)
     camera, base = _ReplayCamera(), _ReplayBase()
     head = _ReplayHead(head_limits) if head_limits is not None else None
     lc = cfg.loop
