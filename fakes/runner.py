@@ -41,6 +41,7 @@ class LockstepLink:
         self.pair = pair
         self.alive = True
         self.muted = False  # a frozen device: it still listens, but sends nothing
+        self.cut = False  # a serial cable pulled out (and later put back): bytes either way are lost
 
     def poll(self, now: float) -> None:
         if not self.alive:
@@ -48,13 +49,18 @@ class LockstepLink:
             self.core.poll(now)
             return
         data = self.pair.read()
-        if data:
+        if data and not self.cut:
             self.core.feed(data, now)
         packets = self.core.poll(now)
-        if self.muted:
+        if self.muted or self.cut:
             return
         for packet in packets:
             self.pair.write(packet)
+
+    def inject(self, data: bytes) -> None:
+        """Line noise: raw bytes towards the driver, between (or inside) the firmware's own packets."""
+        if self.alive and not self.cut:
+            self.pair.write(data)
 
     def hang_up(self) -> None:
         """Pull the cable: close the device end."""

@@ -185,6 +185,17 @@ class KobukiFirmware:
             return s * (r - half) / (r + half), s
         return s, s * (r + half) / (r - half)
 
+    def commanded_wheels(self, now: float) -> tuple[float, float]:
+        """(v m/s, w rad/s) the wheel controllers are driving toward now (after the watchdog and the
+        over-current cut-out, before the wheels' slew): for monitors on the fake's side."""
+        tl, tr = (0.0, 0.0) if any(self.over_current) else self.target
+        if (self.opt.watchdog is not None and self._last_cmd is not None
+                and now - self._last_cmd > self.opt.watchdog):
+            tl = tr = 0.0
+        tl = max(-MAX_WHEEL_SPEED, min(MAX_WHEEL_SPEED, tl))
+        tr = max(-MAX_WHEEL_SPEED, min(MAX_WHEEL_SPEED, tr))
+        return (tl + tr) / 2.0, (tr - tl) / WHEEL_BASE
+
     # ---- physics and sensors ---------------------------------------------------------
     def _physics(self, now: float) -> None:
         if self._t_phys is None:

@@ -27,8 +27,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from fakes.kinematics import WorldView
 from fakes.mavlink_pwm.outputs import (CRUISE_SPEED, CRUISE_THROTTLE, OUT_MAX, OUT_MIN, RC_DEAD_ZONE,
-                                       RECEIVER_DEFAULT, THROTTLE_SLEW, TRIM, MotorModel, OverrideTable, RcInput,
-                                       ServoOutput, SkidMixer)
+                                       RECEIVER_DEFAULT, STEERING_HIGH, THROTTLE_HIGH, THROTTLE_SLEW, TRIM, MotorModel,
+                                       OverrideTable, RcInput, ServoOutput, SkidMixer)
 
 log = logging.getLogger(__name__)
 
@@ -401,6 +401,30 @@ class FakeRoverBoard:
         if v is not None:
             return v
         return RECEIVER_DEFAULT[ch - 1] if ch <= 8 else 0
+
+    def commanded_wheels(self, now: float) -> tuple[float, float]:
+        """(v m/s, w rad/s) the outputs are heading for now: what they would settle on for the current RC
+        input (after the override timeout, disarm and mode), before the throttle slew. For monitors on the
+        fake's side."""
+        c = self.cfg
+        if c.frame == "skid":
+            m = self.mixer
+            if not (self.armed and self.mode in PILOT_MODES):
+                return 0.0, 0.0
+            thr = m.throttle_in.angle(self.rc_in(3, now), THROTTLE_HIGH) / 100.0
+            steer = m.steering_in.angle(self.rc_in(1, now), STEERING_HIGH) / STEERING_HIGH
+            total = abs(thr) + abs(steer)
+            if total > 1.0:
+                thr, steer = thr / total, steer / total
+            sl = m.left_out.fraction(m.left_out.pwm(thr + steer)) * self.top_speed
+            sr = m.right_out.fraction(m.right_out.pwm(thr - steer)) * self.top_speed
+        else:
+            if c.frame == "passthrough":
+                left, right = self.rc_in(1, now), self.rc_in(3, now)
+            else:
+                left, right = self.servo.get(1, TRIM), self.servo.get(3, TRIM)
+            sl, sr = c.left.speed(left), c.right.speed(right)
+        return (sl + sr) / 2.0, (sr - sl) / self.world.body.wheel_base
 
     def _update_outputs(self, now: float, dt: float) -> None:
         c = self.cfg

@@ -116,6 +116,7 @@ class PioneerFirmware:
         self._stall = False
         self._stall_hold = -math.inf
         self.watchdog_tripped = False
+        self.setpoint = (0.0, 0.0)  # (mm/s, deg/s) the servo loop is driving toward, before its ramps
         self._defaults()
 
     # ---- runner API ----------------------------------------------------
@@ -159,6 +160,14 @@ class PioneerFirmware:
     def odometry(self) -> tuple[float, float, float]:
         """The firmware's own pose estimate (mm, mm, rad)."""
         return self._x, self._y, self._th
+
+    def commanded_wheels(self, now: float) -> tuple[float, float]:
+        """(v m/s, w rad/s) the firmware is driving the wheels toward now (after its watchdog, before its
+        acceleration ramps): what a monitor on the robot's far side checks against the limits."""
+        if self.phase != "open":
+            return 0.0, 0.0
+        v, w = self.setpoint
+        return v / 1000.0, math.radians(w)
 
     def commands(self, name: str) -> list[Received]:
         return [r for r in self.received if r.name == name]
@@ -361,6 +370,7 @@ class PioneerFirmware:
             body.v = 0.0
             self._stall_hold = now + self.cfg.sip_cycle  # the next SIP still says why it stopped
         self._stall = bool(bumped) or bool(pushing) or now < self._stall_hold
+        self.setpoint = (want_v, want_w)
         self._v = _ramp(self._v, want_v, self._acc, self._dec, dt)
         self._w = _ramp(self._w, want_w, self._racc, self._rdec, dt)
         if m.trans == "move" and m.wheels is None:
