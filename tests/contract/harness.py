@@ -15,6 +15,7 @@ raise it from its next call.
 
 from __future__ import annotations
 
+import inspect
 import math
 import sys
 from pathlib import Path
@@ -62,6 +63,14 @@ class FaultyPort:
     def read_available(self) -> bytes:
         self._trip()
         return self._port.read_available()
+
+
+def build_driver(cls: type, config: Any, clock: SimClock, port: Any, pump: Callable[[], None], name: str) -> Any:
+    """The driver on a lockstep runner stepping `pump` (session drivers), or in its own lockstep mode."""
+    if "runner" in inspect.signature(cls).parameters:
+        from drivers.runner import lockstep
+        return cls(config, clock, port=port, runner=lockstep(pump), name=name)
+    return cls(config, clock, port=port, pump=pump, name=name)
 
 
 class FaultWorld(EmptyWorld):
@@ -176,7 +185,7 @@ class P2OSHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
-        rig.driver = self.dev = P2OS(rig.config, rig.clock, port=rig.port, pump=rig.pump, name="p2os-under-test")
+        rig.driver = self.dev = build_driver(P2OS, rig.config, rig.clock, rig.port, rig.pump, "p2os-under-test")
 
     def step(self, seconds: float = TICK) -> None:
         r = self.rig
@@ -200,8 +209,8 @@ class KobukiHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
-        rig.driver = self.dev = KobukiBase(rig.config, rig.clock, port=rig.port, pump=rig.pump,
-                                           name="kobuki-under-test")
+        rig.driver = self.dev = build_driver(KobukiBase, rig.config, rig.clock, rig.port, rig.pump,
+                                             "kobuki-under-test")
 
     def step(self, seconds: float = TICK) -> None:
         r = self.rig
@@ -224,8 +233,8 @@ class MavlinkHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
-        rig.driver = self.dev = MavlinkPwmBase(rig.config, rig.clock, port=rig.port, pump=rig.pump,
-                                               name="mavlink-under-test")
+        rig.driver = self.dev = build_driver(MavlinkPwmBase, rig.config, rig.clock, rig.port, rig.pump,
+                                             "mavlink-under-test")
 
     def step(self, seconds: float = TICK) -> None:
         r = self.rig
@@ -310,8 +319,8 @@ class ViscaHarness(HeadHarness):
         self.link = rig.link
         self.head = rig.world.head
         self.dt = rig.dt
-        rig.cam = self.dev = ViscaPanTilt(rig.config, rig.clock, port=self.port, pump=rig.pump,
-                                          name="visca-under-test")
+        rig.cam = self.dev = build_driver(ViscaPanTilt, rig.config, rig.clock, self.port, rig.pump,
+                                          "visca-under-test")
 
     def step(self, seconds: float = TICK) -> None:
         r = self.rig

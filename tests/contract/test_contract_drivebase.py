@@ -134,6 +134,20 @@ def test_a_reader_failure_stops_the_wheels_within_one_tick(base) -> None:
     assert stopped(base), f"{base.name}: the reader died and the wheels run on at {base.wheels()}"
 
 
+def test_after_a_reader_failure_the_loops_stop_still_reaches_the_wheels(base) -> None:
+    """The loop's emergency stop on the failed call: stop() must still get out while the port works."""
+    if not base.has_reader:
+        pytest.skip(f"{base.name}: no reader of its own")
+    hold(base, 0.2, 0.0, 0.5)
+    base.break_reader()
+    base.step(TICK)
+    with pytest.raises(DeviceError):
+        base.dev.state()
+    base.dev.stop()
+    base.step(TICK)
+    assert stopped(base), f"{base.name}: stop() after a reader failure left the wheels at {base.wheels()}"
+
+
 def _reported_within(h, seconds: float) -> float | None:
     """Drive every tick; the time after which a call first raised a DeviceError naming the device, or None."""
     t = 0.0
