@@ -325,8 +325,8 @@ def _names_for(kind: str, robot: Any) -> tuple[str, ...]:
 
 def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = KINDS,
          overrides: tuple[str, ...] = OVERRIDES, progress: Callable[[str], None] | None = None,
-         first: float = 20.0, gap: tuple[float, float] = (15.0, 35.0), tail: float = RECOVERY_LIMIT
-         ) -> dict[str, Any]:
+         first: float = 20.0, gap: tuple[float, float] = (15.0, 35.0), tail: float = RECOVERY_LIMIT,
+         checkpoint: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """One platform's soak; the figures as a dict (see `format_row` and the module docstring)."""
     from robot.assemble import build_robot
     from robot.config import load_config
@@ -403,9 +403,14 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
                 for f in done:
                     if f.recovered_at is None and clock.now() >= f.end and states[0] in FOLLOWING_STATES:
                         f.recovered_at = clock.now()
-            if progress is not None and now >= next_progress:
-                progress(f"{config}: {now:.0f} s simulated, {time.monotonic() - wall0:.0f} s wall, "
-                         f"{monitor.unsafe} unsafe ticks")
+            if now >= next_progress:
+                if progress is not None:
+                    progress(f"{config}: {now:.0f} s simulated, {time.monotonic() - wall0:.0f} s wall, "
+                             f"{monitor.unsafe} unsafe ticks")
+                if checkpoint is not None:  # the figures so far, over the faults that have had their recovery time
+                    settled = [f for f in faults if f.end + RECOVERY_LIMIT < now]
+                    checkpoint(_result(config, robot, settled, reports, monitor, loop, watchdog, exceptions,
+                                       duration, time.monotonic() - wall0, seed))
                 next_progress += 600.0
         if injector.active is not None:
             done.append(injector.active)
@@ -521,8 +526,13 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--kinds: unknown {sorted(unknown)}, expected some of {','.join(KINDS)}")
     configs = args.configs or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "configs").glob("*.yaml"))
     results, failed = [], False
+    def checkpoint(partial: dict[str, Any]) -> None:
+        if args.json:
+            Path(args.json + ".partial").write_text(json.dumps(results + [partial], indent=1) + "\n")
+
     for config in configs:
-        r = soak(config, args.duration, args.seed, kinds, progress=lambda s: print(s, file=sys.stderr, flush=True))
+        r = soak(config, args.duration, args.seed, kinds, progress=lambda s: print(s, file=sys.stderr, flush=True),
+                 checkpoint=checkpoint)
         results.append(r)
         bad = verdict(r)
         failed |= bool(bad)
