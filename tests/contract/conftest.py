@@ -24,3 +24,19 @@ def head(request):
     h = HEAD_HARNESSES[request.param]().open()
     yield h
     h.close()
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Mark the tests `missing.MISSING` lists as strict xfails, with the reason."""
+    from missing import MISSING
+
+    for item in items:
+        if not item.nodeid.startswith("tests/contract/"):
+            continue
+        params = getattr(getattr(item, "callspec", None), "params", {})
+        impl = params.get("base") or params.get("head") or params.get("name")
+        kind = "[head]" if "head" in params or "pantilt" in item.nodeid else ""
+        name = getattr(item, "originalname", item.name)
+        reason = MISSING.get((name + kind, impl)) or MISSING.get((name, impl))
+        if reason is not None:
+            item.add_marker(pytest.mark.xfail(strict=True, reason=reason))

@@ -24,14 +24,15 @@ values = st.one_of(
     st.floats(min_value=-3.0, max_value=3.0),
     st.sampled_from([math.nan, math.inf, -math.inf, 1e9, -1e9, 1.7976931348623157e308, 0.0]),
 )
-drive_ops = st.one_of(
+_drive_common = (
     st.tuples(st.just("drive"), values, values),
     st.tuples(st.just("step"), st.integers(1, 6)),
     st.tuples(st.just("stop")),
     st.tuples(st.just("close")),
-    st.tuples(st.just("reader")),
     st.tuples(st.just("cable")),
 )
+drive_ops = st.one_of(*_drive_common)
+drive_ops_with_reader_faults = st.one_of(*_drive_common, st.tuples(st.just("reader")))
 SETTINGS = settings(max_examples=15, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -79,10 +80,9 @@ def _run_drive(h, ops) -> None:
             must_stop = False
 
 
-@pytest.mark.parametrize("name", sorted(DRIVE_HARNESSES))
-def test_random_command_sequences_keep_the_wheels_inside_the_limits_and_stop_on_faults(name) -> None:
+def _drive_property(name: str, ops_strategy) -> None:
     @SETTINGS
-    @given(st.lists(drive_ops, min_size=1, max_size=12))
+    @given(st.lists(ops_strategy, min_size=1, max_size=12))
     def run(ops) -> None:
         h = DRIVE_HARNESSES[name]().open()
         try:
@@ -94,14 +94,25 @@ def test_random_command_sequences_keep_the_wheels_inside_the_limits_and_stop_on_
     run()
 
 
-head_ops = st.one_of(
+@pytest.mark.parametrize("name", sorted(DRIVE_HARNESSES))
+def test_random_command_sequences_keep_the_wheels_inside_the_limits_and_stop_on_closes(name) -> None:
+    _drive_property(name, drive_ops)
+
+
+@pytest.mark.parametrize("name", sorted(DRIVE_HARNESSES))
+def test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick(name) -> None:
+    _drive_property(name, drive_ops_with_reader_faults)
+
+
+_head_common = (
     st.tuples(st.just("rate"), values, values),
     st.tuples(st.just("move"), values, values),
     st.tuples(st.just("step"), st.integers(1, 6)),
     st.tuples(st.just("stop")),
     st.tuples(st.just("close")),
-    st.tuples(st.just("reader")),
 )
+head_ops = st.one_of(*_head_common)
+head_ops_with_reader_faults = st.one_of(*_head_common, st.tuples(st.just("reader")))
 
 
 def _run_head(h, ops) -> None:
@@ -141,10 +152,9 @@ def _run_head(h, ops) -> None:
             must_stop = False
 
 
-@pytest.mark.parametrize("name", sorted(HEAD_HARNESSES))
-def test_random_head_sequences_stay_inside_the_limits_and_stop_on_faults(name) -> None:
+def _head_property(name: str, ops_strategy) -> None:
     @SETTINGS
-    @given(st.lists(head_ops, min_size=1, max_size=10))
+    @given(st.lists(ops_strategy, min_size=1, max_size=10))
     def run(ops) -> None:
         h = HEAD_HARNESSES[name]().open()
         try:
@@ -154,3 +164,13 @@ def test_random_head_sequences_stay_inside_the_limits_and_stop_on_faults(name) -
             h.close()
 
     run()
+
+
+@pytest.mark.parametrize("name", sorted(HEAD_HARNESSES))
+def test_random_head_sequences_stay_inside_the_limits_and_stop_on_closes(name) -> None:
+    _head_property(name, head_ops)
+
+
+@pytest.mark.parametrize("name", sorted(HEAD_HARNESSES))
+def test_random_head_sequences_with_reader_failures_stop_the_head(name) -> None:
+    _head_property(name, head_ops_with_reader_faults)
