@@ -35,8 +35,7 @@ def pytest_collection_modifyitems(config, items) -> None:
             continue
         params = getattr(getattr(item, "callspec", None), "params", {})
         impl = params.get("base") or params.get("head") or params.get("name")
-        kind = "[head]" if "head" in params or "pantilt" in item.nodeid else ""
-        name = getattr(item, "originalname", item.name)
-        reason = MISSING.get((name + kind, impl)) or MISSING.get((name, impl))
+        contract = item.path.stem.removeprefix("test_contract_")
+        reason = MISSING.get((contract, getattr(item, "originalname", item.name), impl))
         if reason is not None:
             item.add_marker(pytest.mark.xfail(strict=True, reason=reason))
