@@ -10,12 +10,7 @@ STATE_AFTER_CLOSE = ("DriveBase.state() (drivers/interfaces.py template, driver-
                      "closed: state() after close() returns the last state instead of raising DeviceClosed")
 P2OS_SESSION = ("the P2OS driver is not yet on a drivers.runner runner (driver-core: P2OS session); its "
                 "lockstep poll() lets a reader failure escape instead of recording it as DeviceFailed")
-NO_STOP_ON_RUNNER_FAILURE = ("the runner records the reader failure (DeviceFailed on the next call) but the "
-                             "driver sends no stop: the wheels run on until the next call or the firmware "
-                             "watchdog (driver-sessions: stop on a recorded runner failure)")
 VISCA_AFTER_CLOSE = "ViscaPanTilt.position() after close() does not raise DeviceClosed (no PanTilt template for it)"
-VISCA_RUNNER = ("the VISCA driver is not on a drivers.runner runner: a reader failure escapes its lockstep poll() "
-                "and is never re-raised as DeviceFailed, nor is the head stopped (issue 9 part 2)")
 
 # (contract file, test function, implementation) -> what is missing
 MISSING: dict[tuple[str, str, str], str] = {
@@ -24,16 +19,7 @@ MISSING: dict[tuple[str, str, str], str] = {
     ("drivebase", "test_use_after_close_raises_device_closed", "mavlink-pwm"): STATE_AFTER_CLOSE,
     ("drivebase", "test_a_reader_failure_surfaces_from_the_next_call_naming_the_device", "p2os"): P2OS_SESSION,
     ("drivebase", "test_after_a_reader_failure_the_loops_stop_still_reaches_the_wheels", "p2os"): P2OS_SESSION,
-    ("drivebase", "test_a_reader_failure_stops_the_wheels_within_one_tick", "p2os"): P2OS_SESSION,
-    ("drivebase", "test_a_reader_failure_stops_the_wheels_within_one_tick", "kobuki"): NO_STOP_ON_RUNNER_FAILURE,
-    ("drivebase", "test_a_reader_failure_stops_the_wheels_within_one_tick", "mavlink-pwm"): NO_STOP_ON_RUNNER_FAILURE,
+    ("drivebase", "test_a_reader_failure_stops_the_wheels_within_one_tick_of_the_next_call", "p2os"): P2OS_SESSION,
     ("properties", "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick", "p2os"): P2OS_SESSION,
-    ("properties", "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick", "kobuki"):
-        NO_STOP_ON_RUNNER_FAILURE,
-    ("properties", "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick", "mavlink-pwm"):
-        NO_STOP_ON_RUNNER_FAILURE,
     ("pantilt", "test_use_after_close_raises_device_closed", "visca"): VISCA_AFTER_CLOSE,
-    ("pantilt", "test_a_reader_failure_surfaces_from_the_next_call_naming_the_device", "visca"): VISCA_RUNNER,
-    ("pantilt", "test_a_reader_failure_stops_the_head_within_one_tick", "visca"): VISCA_RUNNER,
-    ("properties", "test_random_head_sequences_with_reader_failures_stop_the_head", "visca"): VISCA_RUNNER,
 }

@@ -124,12 +124,16 @@ def test_a_reader_failure_surfaces_from_the_next_call_naming_the_device(base) ->
     base.dev.close()  # still closes cleanly
 
 
-def test_a_reader_failure_stops_the_wheels_within_one_tick(base) -> None:
+def test_a_reader_failure_stops_the_wheels_within_one_tick_of_the_next_call(base) -> None:
+    """The loop calls state() every tick: that call raises, and the device itself stops the wheels."""
     if not base.has_reader:
         pytest.skip(f"{base.name}: no reader of its own")
     hold(base, 0.2, 0.0, 0.5)
     assert not stopped(base)
     base.break_reader()
+    base.step(TICK)
+    with pytest.raises(DeviceError):
+        base.dev.state()  # the loop's next call; no stop() from anyone
     base.step(TICK)
     assert stopped(base), f"{base.name}: the reader died and the wheels run on at {base.wheels()}"
 

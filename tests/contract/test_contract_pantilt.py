@@ -103,14 +103,17 @@ def test_a_reader_failure_surfaces_from_the_next_call_naming_the_device(head) ->
         head.dev.move_rate(0.1, 0.0)
 
 
-def test_a_reader_failure_stops_the_head_within_one_tick(head) -> None:
+def test_a_reader_failure_stops_the_head_within_one_tick_of_the_next_call(head) -> None:
+    """The loop reads position() every tick: that call raises, and the device itself stops the head."""
     if not head.has_reader:
         pytest.skip(f"{head.name}: no reader of its own")
     head.dev.move_rate(0.3, 0.0)
     head.step(3 * TICK)
     head.break_reader()
     head.step(TICK)
-    head.step(TICK)  # the stop is on the far side; the head has had a tick to come to rest
+    with pytest.raises(DeviceError):
+        head.dev.position()
+    head.step(TICK)  # the stop is on the far side
     assert not head.moving(), f"{head.name}: the reader died and the head runs on"
 
 

@@ -2,7 +2,9 @@
 
 Commands include NaN, infinities and huge values; sequences include closes and faults (the device's
 reader failing, its cable pulled). Measured on the FAR side, after every step: the wheels (head rates)
-never exceed the device's limits, and within one tick of any fault the wheels are stopped and stay so.
+never exceed the device's limits, and within one tick of any fault the wheels are stopped and stay so
+(for a reader failure: one tick after the loop's next call, which raises it, as a loop calls
+state()/position() every tick).
 A pulled cable is the one fault whose stop cannot reach the far side (the firmware's own watchdog is
 all there is); there only the limits are asserted.
 """
@@ -41,9 +43,18 @@ def within(value: float, limit: float) -> bool:
     return abs(value) <= limit * 1.02 + 0.01
 
 
+def _loop_call(h, read) -> None:
+    """What the loop does every tick: read the device (a recorded reader failure raises here)."""
+    try:
+        read()
+    except (DeviceError, ValueError):
+        pass
+
+
 def _run_drive(h, ops) -> None:
     lim = h.limits
-    halted = False  # a close or a reader fault happened: the wheels must be stopped from the next tick on
+    halted = False  # a close happened: the wheels must be stopped from the next tick on
+    failing = 0  # ticks since a reader fault: stopped from the tick after the loop's next call saw it
     unreachable = False  # cable pulled: only the firmware can stop
     for op in ops:
         kind = op[0]
@@ -65,7 +76,7 @@ def _run_drive(h, ops) -> None:
             if not h.has_reader:
                 continue
             h.break_reader()
-            halted = True
+            failing = failing or 1
         elif kind == "cable":
             h.pull_cable()
             unreachable = True
@@ -75,9 +86,13 @@ def _run_drive(h, ops) -> None:
             v, w = h.wheels()
             assert within(v, lim.max_v) and within(w, lim.max_w), \
                 f"{h.name}: wheels at {(v, w)} beyond {lim} after {op}"
-            if (halted or must_stop) and not unreachable:
+            if failing:
+                failing += 1
+            if (halted or must_stop or failing > 2) and not unreachable:
                 assert abs(v) <= STILL and abs(w) <= STILL, f"{h.name}: wheels at {(v, w)} one tick after {op}"
             must_stop = False
+            if not h.dev.closed:
+                _loop_call(h, h.dev.state)
 
 
 def _drive_property(name: str, ops_strategy) -> None:
@@ -118,6 +133,7 @@ head_ops_with_reader_faults = st.one_of(*_head_common, st.tuples(st.just("reader
 def _run_head(h, ops) -> None:
     lim = h.limits
     halted = False
+    failing = 0
     for op in ops:
         kind = op[0]
         must_stop = False
@@ -138,7 +154,7 @@ def _run_head(h, ops) -> None:
             if not h.has_reader:
                 continue
             h.break_reader()
-            halted = True
+            failing = failing or 1
         n = op[1] if kind == "step" else 1
         for _ in range(n):
             h.step(TICK)  # the far side reads what was sent, and the head settles into it
@@ -147,9 +163,13 @@ def _run_head(h, ops) -> None:
             assert within(pr, lim.max_pan_rate) and within(tr, lim.max_tilt_rate), \
                 f"{h.name}: head at {(pr, tr)} rad/s beyond {lim} after {op}"
             assert lim.pan_min - 0.01 <= pan <= lim.pan_max + 0.01 and lim.tilt_min - 0.01 <= tilt <= lim.tilt_max + 0.01
-            if halted or must_stop:
+            if failing:
+                failing += 1
+            if halted or must_stop or failing > 2:
                 assert not h.moving(), f"{h.name}: head still moving two ticks after {op}"
             must_stop = False
+            if not h.dev.closed:
+                _loop_call(h, h.dev.position)
 
 
 def _head_property(name: str, ops_strategy) -> None:
