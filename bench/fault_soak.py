@@ -326,7 +326,8 @@ def _names_for(kind: str, robot: Any) -> tuple[str, ...]:
 def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = KINDS,
          overrides: tuple[str, ...] = OVERRIDES, progress: Callable[[str], None] | None = None,
          first: float = 20.0, gap: tuple[float, float] = (15.0, 35.0), tail: float = RECOVERY_LIMIT,
-         checkpoint: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+         checkpoint: Callable[[dict[str, Any]], None] | None = None, wall_limit: float | None = None
+         ) -> dict[str, Any]:
     """One platform's soak; the figures as a dict (see `format_row` and the module docstring)."""
     from robot.assemble import build_robot
     from robot.config import load_config
@@ -349,6 +350,7 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
     faults = plan_faults(seed, duration, kinds, first, gap, tail)
     watchdog = None
     exceptions: Counter = Counter()
+    stopped_by = "duration"
     try:
         robot.open()
         robot.runner.devices[:] = [Guarded(d, reports) for d in robot.runner.devices]
@@ -367,6 +369,9 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
         done: list[Fault] = []
         next_progress = 600.0
         while clock.now() < end - eps:
+            if wall_limit is not None and time.monotonic() - wall0 > wall_limit:
+                stopped_by = "wall limit"
+                break
             now = runner.step()
             act = injector.active
             if act is not None and now >= act.end - eps:
@@ -424,7 +429,13 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
         finally:
             robot.close()
     wall = time.monotonic() - wall0
-    return _result(config, robot, faults, reports, monitor, loop, watchdog, exceptions, duration, wall, seed)
+    end_t = robot.clock.now()
+    # judged: the faults that had their time to recover (a run cut short by --wall-limit leaves the rest out)
+    settled = [f for f in faults if f.start <= end_t and (f.end + min(tail, RECOVERY_LIMIT) <= end_t + 1e-6
+                                                         or f.recovered_at is not None)]
+    r = _result(config, robot, settled, reports, monitor, loop, watchdog, exceptions, duration, wall, seed)
+    r["ended_by"] = stopped_by
+    return r
 
 
 def _result(config: str, robot: Any, faults: list[Fault], reports: Reports, monitor: UnsafeMonitor | None,
@@ -518,6 +529,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="seed of the fault schedule and the world")
     ap.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated fault kinds (default {','.join(KINDS)})")
     ap.add_argument("--json", default=None, help="write every result here")
+    ap.add_argument("--wall-limit", type=float, default=None, metavar="S",
+                    help="end each platform's run after S wall seconds (the figures say how far it got)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(name)s: %(message)s")
     kinds = tuple(k for k in args.kinds.split(",") if k)
@@ -532,7 +545,7 @@ def main(argv: list[str] | None = None) -> int:
 
     for config in configs:
         r = soak(config, args.duration, args.seed, kinds, progress=lambda s: print(s, file=sys.stderr, flush=True),
-                 checkpoint=checkpoint)
+                 checkpoint=checkpoint, wall_limit=args.wall_limit)
         results.append(r)
         bad = verdict(r)
         failed |= bool(bad)
