@@ -101,6 +101,18 @@ class Harness:
     def step(self, seconds: float = TICK) -> None:
         raise NotImplementedError
 
+    def now(self) -> float:
+        clock = getattr(self, "clock", None)
+        return (clock or self.rig.clock).now()
+
+    def starve(self, seconds: float = TICK) -> None:
+        """The far side runs on; the device's reader gets no CPU (its I/O is not serviced)."""
+        for _ in range(max(1, int(round(seconds / self.dt)))):
+            self._far_side()
+
+    def _far_side(self) -> None:
+        self.rig.pump()
+
     def break_reader(self) -> None:
         """Make the device's reader fail with something that is not a dead port."""
         self.port.fault = RuntimeError("injected reader fault")
@@ -159,11 +171,12 @@ class SimBaseHarness(DriveHarness):
         self.dev = SimBase(self.world, self.clock, DriveLimits(max_v=0.6, max_w=2.0, max_accel=2.0,
                                                                 max_angular_accel=8.0), name="sim-base")
 
+    def _far_side(self) -> None:
+        self.world.step(self.dt)
+        self.clock.advance(self.dt)
+
     def step(self, seconds: float = TICK) -> None:
-        def pump() -> None:
-            self.world.step(self.dt)
-            self.clock.advance(self.dt)
-        _serviced(self, pump, self.dev.poll, self.clock, self.dt, seconds)
+        _serviced(self, self._far_side, self.dev.poll, self.clock, self.dt, seconds)
 
     def wheels(self) -> tuple[float, float]:
         return self.world.body.cmd_v, self.world.body.cmd_w
@@ -185,6 +198,7 @@ class P2OSHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
+        self.dt = rig.dt
         rig.driver = self.dev = build_driver(P2OS, rig.config, rig.clock, rig.port, rig.pump, "p2os-under-test")
 
     def step(self, seconds: float = TICK) -> None:
@@ -209,6 +223,7 @@ class KobukiHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
+        self.dt = rig.dt
         rig.driver = self.dev = build_driver(KobukiBase, rig.config, rig.clock, rig.port, rig.pump,
                                              "kobuki-under-test")
 
@@ -233,6 +248,7 @@ class MavlinkHarness(DriveHarness):
         self.rig = rig = Rig()
         self.port = rig.port = FaultyPort(rig.port)
         self.link = rig.link
+        self.dt = rig.dt
         rig.driver = self.dev = build_driver(MavlinkPwmBase, rig.config, rig.clock, rig.port, rig.pump,
                                              "mavlink-under-test")
 
@@ -294,11 +310,12 @@ class SimHeadHarness(HeadHarness):
                             math.radians(80), math.radians(50))
         self.dev = SimPanTilt(self.world, self.clock, lim, name="sim-pantilt")
 
+    def _far_side(self) -> None:
+        self.world.step(self.dt)
+        self.clock.advance(self.dt)
+
     def step(self, seconds: float = TICK) -> None:
-        def pump() -> None:
-            self.world.step(self.dt)
-            self.clock.advance(self.dt)
-        _serviced(self, pump, self.dev.poll, self.clock, self.dt, seconds)
+        _serviced(self, self._far_side, self.dev.poll, self.clock, self.dt, seconds)
 
     def pull_cable(self) -> None:
         self.world.faults.add(("pantilt", "error"))

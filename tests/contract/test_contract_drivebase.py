@@ -102,9 +102,7 @@ def test_stop_overtakes_a_drive_still_pending_in_the_same_tick(base) -> None:
 def test_stop_goes_out_within_one_tick_while_the_reader_is_starved(base) -> None:
     hold(base, 0.2, 0.0, 0.5)
     base.dev.drive(0.3, 0.0)
-    # the reader gets no CPU this tick: the far side runs on, the device's I/O is not serviced
-    for _ in range(3):
-        base.rig.pump() if hasattr(base, "rig") else base.world.step(0.01)
+    base.starve(0.03)  # the reader gets no CPU: the drive's bytes may still sit unread by anyone
     base.dev.stop()
     base.step(TICK)
     assert stopped(base)
@@ -178,7 +176,7 @@ def test_a_silent_line_is_raised_or_left_visibly_stale_within_the_base_timeout(b
     """RS-232 pulled, port still there: the driver must not keep stamping old news as fresh."""
     hold(base, 0.2, 0.0, 0.5)
     base.cut_cable()
-    t0 = base.rig.clock.now() if hasattr(base, "rig") else base.clock.now()
+    t0 = base.now()
     hold_t = 0.0
     while hold_t < BASE_TIMEOUT + TICK:
         try:
