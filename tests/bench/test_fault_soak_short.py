@@ -13,9 +13,8 @@ SHORT = dict(duration=65.0, first=3.0, gap=(4.0, 6.0), tail=12.0)
 _cache: dict[str, dict] = {}
 
 LOOP_GAPS = pytest.mark.xfail(strict=True, reason=(
-    "issue 9 part 1 (robot/loop.py; on neither driver-core nor driver-sessions): a raising observer runs "
-    "outside the guarded block, so the tick that raised sends no stop; and camera staleness is timed from "
-    "the tick that first saw a frame rather than the frame's own timestamp, so that stop comes a tick late"))
+    "robot/loop.py (issue 9 part 1) times camera staleness from the tick that first saw a frame, not from the "
+    "frame's own timestamp, so its stop on a frozen camera comes up to one tick after camera_timeout + a tick"))
 SILENT_GARBAGE = pytest.mark.xfail(strict=True, reason=(
     "the P2OS and Kobuki drivers skip line noise without a word: no WARNING naming the device (the MAVLink "
     "driver counts and logs it); their sessions (issue 9 part 2) should do the same"))

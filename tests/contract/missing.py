@@ -8,18 +8,31 @@ from __future__ import annotations
 
 STATE_AFTER_CLOSE = ("DriveBase.state() (drivers/interfaces.py template, driver-core) does not check "
                      "closed: state() after close() returns the last state instead of raising DeviceClosed")
-P2OS_SESSION = ("the P2OS driver is not yet on a drivers.runner runner (driver-core: P2OS session); its "
-                "lockstep poll() lets a reader failure escape instead of recording it as DeviceFailed")
+P2OS_NO_STOP_AFTER_FAILURE = (
+    "driver-core's P2OS session: after its runner records a reader failure, neither the driver nor an "
+    "explicit stop() puts a stop on the wire; the wheels run on until the firmware watchdog (2 s)")
+SESSIONS_NOT_MERGED = (
+    "driver-sessions (Kobuki, MAVLink and VISCA on drivers.runner: reader failures recorded, re-raised as "
+    "DeviceFailed and stopped) is not merged here: it conflicts with driver-core in drivers/errors.py "
+    "(DeviceFailed API) and drivers/runner.py")
 VISCA_AFTER_CLOSE = "ViscaPanTilt.position() after close() does not raise DeviceClosed (no PanTilt template for it)"
+
+SURFACES = "test_a_reader_failure_surfaces_from_the_next_call_naming_the_device"
+STOPS = "test_a_reader_failure_stops_the_wheels_within_one_tick_of_the_next_call"
+HEAD_STOPS = "test_a_reader_failure_stops_the_head_within_one_tick_of_the_next_call"
+LOOP_STOP = "test_after_a_reader_failure_the_loops_stop_still_reaches_the_wheels"
+SEQUENCES = "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick"
+AFTER_CLOSE = "test_use_after_close_raises_device_closed"
 
 # (contract file, test function, implementation) -> what is missing
 MISSING: dict[tuple[str, str, str], str] = {
-    ("drivebase", "test_use_after_close_raises_device_closed", "p2os"): STATE_AFTER_CLOSE,
-    ("drivebase", "test_use_after_close_raises_device_closed", "kobuki"): STATE_AFTER_CLOSE,
-    ("drivebase", "test_use_after_close_raises_device_closed", "mavlink-pwm"): STATE_AFTER_CLOSE,
-    ("drivebase", "test_a_reader_failure_surfaces_from_the_next_call_naming_the_device", "p2os"): P2OS_SESSION,
-    ("drivebase", "test_after_a_reader_failure_the_loops_stop_still_reaches_the_wheels", "p2os"): P2OS_SESSION,
-    ("drivebase", "test_a_reader_failure_stops_the_wheels_within_one_tick_of_the_next_call", "p2os"): P2OS_SESSION,
-    ("properties", "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick", "p2os"): P2OS_SESSION,
-    ("pantilt", "test_use_after_close_raises_device_closed", "visca"): VISCA_AFTER_CLOSE,
+    **{("drivebase", AFTER_CLOSE, impl): STATE_AFTER_CLOSE for impl in ("p2os", "kobuki", "mavlink-pwm")},
+    ("pantilt", AFTER_CLOSE, "visca"): VISCA_AFTER_CLOSE,
+    **{(where, test, "p2os"): P2OS_NO_STOP_AFTER_FAILURE
+       for where, test in (("drivebase", STOPS), ("drivebase", LOOP_STOP), ("properties", SEQUENCES))},
+    **{(where, test, impl): SESSIONS_NOT_MERGED for impl in ("kobuki", "mavlink-pwm")
+       for where, test in (("drivebase", SURFACES), ("drivebase", STOPS), ("drivebase", LOOP_STOP),
+                           ("properties", SEQUENCES))},
+    ("pantilt", SURFACES, "visca"): SESSIONS_NOT_MERGED,
+    ("pantilt", HEAD_STOPS, "visca"): SESSIONS_NOT_MERGED,
 }

@@ -162,7 +162,8 @@ def _run_head(h, ops) -> None:
             pan, tilt = h.angles()
             assert within(pr, lim.max_pan_rate) and within(tr, lim.max_tilt_rate), \
                 f"{h.name}: head at {(pr, tr)} rad/s beyond {lim} after {op}"
-            assert lim.pan_min - 0.01 <= pan <= lim.pan_max + 0.01 and lim.tilt_min - 0.01 <= tilt <= lim.tilt_max + 0.01
+            assert lim.pan_min - 0.01 <= pan <= lim.pan_max + 0.01, f"{h.name}: pan {pan} after {op}"
+            assert lim.tilt_min - 0.01 <= tilt <= lim.tilt_max + 0.01, f"{h.name}: tilt {tilt} after {op}"
             if failing:
                 failing += 1
             if halted or must_stop or failing > 2:
