@@ -11,15 +11,9 @@ STATE_AFTER_CLOSE = ("DriveBase.state() (drivers/interfaces.py template, driver-
 P2OS_NO_STOP_AFTER_FAILURE = (
     "driver-core's P2OS session: after its runner records a reader failure, neither the driver nor an "
     "explicit stop() puts a stop on the wire; the wheels run on until the firmware watchdog (2 s)")
-SESSIONS_NOT_MERGED = (
-    "driver-sessions (Kobuki, MAVLink and VISCA on drivers.runner: reader failures recorded, re-raised as "
-    "DeviceFailed and stopped) is not merged here: it conflicts with driver-core in drivers/errors.py "
-    "(DeviceFailed API) and drivers/runner.py")
 VISCA_AFTER_CLOSE = "ViscaPanTilt.position() after close() does not raise DeviceClosed (no PanTilt template for it)"
 
-SURFACES = "test_a_reader_failure_surfaces_from_the_next_call_naming_the_device"
 STOPS = "test_a_reader_failure_stops_the_wheels_within_one_tick_of_the_next_call"
-HEAD_STOPS = "test_a_reader_failure_stops_the_head_within_one_tick_of_the_next_call"
 LOOP_STOP = "test_after_a_reader_failure_the_loops_stop_still_reaches_the_wheels"
 SEQUENCES = "test_random_sequences_with_reader_failures_stop_the_wheels_within_one_tick"
 AFTER_CLOSE = "test_use_after_close_raises_device_closed"
@@ -30,9 +24,4 @@ MISSING: dict[tuple[str, str, str], str] = {
     ("pantilt", AFTER_CLOSE, "visca"): VISCA_AFTER_CLOSE,
     **{(where, test, "p2os"): P2OS_NO_STOP_AFTER_FAILURE
        for where, test in (("drivebase", STOPS), ("drivebase", LOOP_STOP), ("properties", SEQUENCES))},
-    **{(where, test, impl): SESSIONS_NOT_MERGED for impl in ("kobuki", "mavlink-pwm")
-       for where, test in (("drivebase", SURFACES), ("drivebase", STOPS), ("drivebase", LOOP_STOP),
-                           ("properties", SEQUENCES))},
-    ("pantilt", SURFACES, "visca"): SESSIONS_NOT_MERGED,
-    ("pantilt", HEAD_STOPS, "visca"): SESSIONS_NOT_MERGED,
 }
