@@ -145,7 +145,7 @@ class UnsafeMonitor:
         self.by_cause: Counter = Counter()
         self.moving_ticks = 0
         self._rx_count = -1
-        self._rx_at = robot.clock.now()
+        self._rx_at = self._t0 = robot.clock.now()
         self.base_blind_since: float | None = None  # set by the injector for a simulated base (no wire)
         self.decided_at: float | None = None  # start of the tick whose command is the newest sent
         self.raised = False  # the last tick ended in an exception
@@ -158,8 +158,11 @@ class UnsafeMonitor:
         return body.cmd_v, body.cmd_w
 
     def ages(self, now: float) -> dict[str, float]:
-        frame = getattr(self.robot.camera, "_frame", None)  # the rendered camera's newest frame (fake side)
-        cam_age = now - frame.timestamp if frame is not None else 0.0
+        captured = getattr(self.robot.camera, "last_capture", None)  # the rendered camera's newest frame
+        if captured is None:  # a camera built before `last_capture`: its newest drawn frame
+            frame = getattr(self.robot.camera, "_frame", None)
+            captured = frame.timestamp if frame is not None else None
+        cam_age = now - (captured if captured is not None else self._t0)
         if self.pair is not None and self.pair.driver_port is not None:
             n = self.pair.driver_port.bytes_read  # what has crossed the wire into the robot
             if n != self._rx_count:

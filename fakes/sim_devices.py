@@ -245,6 +245,7 @@ class SimCamera(FrameSource):
         self._captured: tuple[Scene, int, float, float, bool] | None = None  # not drawn yet: scene, seq, head
         self._seq = 0
         self._next_due: float | None = None
+        self.last_capture: float | None = None  # sim time of the newest frame captured (drawn or not): for monitors
 
     @property
     def intrinsics(self) -> Intrinsics:
@@ -283,6 +284,7 @@ class SimCamera(FrameSource):
         head = self.world.head
         self._seq += 1
         self._captured = (self._renderer.capture(now), self._seq, head.pan, head.tilt, head.moving)
+        self.last_capture = now
 
     def latest(self) -> Frame | None:
         self._check_not_closed()
