@@ -36,6 +36,8 @@ def pytest_collection_modifyitems(config, items) -> None:
         params = getattr(getattr(item, "callspec", None), "params", {})
         impl = params.get("base") or params.get("head") or params.get("name")
         contract = item.path.stem.removeprefix("test_contract_")
-        reason = MISSING.get((contract, getattr(item, "originalname", item.name), impl))
+        name = getattr(item, "originalname", item.name)
+        cid = getattr(getattr(item, "callspec", None), "id", "")
+        reason = MISSING.get((contract, f"{name}[{cid}]", impl)) or MISSING.get((contract, name, impl))
         if reason is not None:
             item.add_marker(pytest.mark.xfail(strict=True, reason=reason))
