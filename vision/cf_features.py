@@ -55,6 +55,7 @@ def grey(patch_bgr: np.ndarray) -> np.ndarray:
 
 
 _FOLD = np.arange(2 * ORIENTATIONS + 2, dtype=np.int32) % ORIENTATIONS  # sector (angle 2 pi is sector 18) to bin
+_FOLD_NEXT = np.roll(_FOLD, -1)  # by sector: the bin of the sector above (a pixel's second bin)
 _CELL_INDEX: dict[tuple[int, int, int, int], np.ndarray] = {}
 
 
@@ -83,7 +84,9 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     hc, wc = h // cell, w // cell
     h, w = hc * cell, wc * cell
     g = np.ascontiguousarray(g[:, :h, :w])
-    grey_cells = g.reshape(n, hc, cell, wc, cell).mean(axis=(2, 4)) - 0.5
+    # cell means: an area resize by a whole factor averages each cell exactly (samples stacked as rows)
+    grey_cells = cv2.resize(g.reshape(n * h, w), (wc, n * hc), interpolation=cv2.INTER_AREA).reshape(n, hc, wc)
+    grey_cells -= 0.5
     gx = np.zeros_like(g)
     gy = np.zeros_like(g)
     np.subtract(g[:, :, 2:], g[:, :, :-2], out=gx[:, :, 1:-1])
@@ -94,26 +97,28 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     # linearly between its two nearest bins (all in place)
     pos = ang.ravel()
     pos *= ORIENTATIONS / np.pi
-    sector = pos.astype(np.int32)
-    pos -= sector  # the fraction towards the next bin
+    low = np.floor(pos)  # (float32 all through: mixing in int32 would make numpy work in float64)
+    sector = low.astype(np.int32)
+    pos -= low  # the fraction towards the next bin
     m = mag.ravel()
     pos *= m  # the next bin's share of the magnitude
     m -= pos  # this bin's
-    idx = _cell_index(n, h, w, cell) + _FOLD[sector]
+    base = _cell_index(n, h, w, cell)
     size = n * hc * wc * ORIENTATIONS
-    hist = np.bincount(idx, m, size)
-    idx = _cell_index(n, h, w, cell) + _FOLD[sector + 1]
-    hist += np.bincount(idx, pos, size)
-    del idx, sector, mag, ang
-    hist = hist.astype(np.float32).reshape(n, hc, wc, ORIENTATIONS).transpose(0, 3, 1, 2)
+    hist = np.bincount(base + np.take(_FOLD, sector), m, size)
+    hist += np.bincount(base + np.take(_FOLD_NEXT, sector), pos, size)
+    del base, sector, low, mag, ang
+    hist = hist.astype(np.float32).reshape(n, hc, wc, ORIENTATIONS)
     # block normalisation: each cell by the gradient energy of its 3x3 cell neighbourhood (one filter
     # over the stacked batch: the rows where two samples meet see a little of each other, the same way
     # every time)
-    energy = (hist * hist).sum(axis=1).reshape(n * hc, wc)
-    block = cv2.boxFilter(energy, -1, (3, 3), normalize=False, borderType=cv2.BORDER_REPLICATE).reshape(n, hc, wc)
+    energy = np.einsum("nyxk,nyxk->nyx", hist, hist).reshape(n * hc, wc)
+    block = cv2.boxFilter(energy, -1, (3, 3), normalize=False, borderType=cv2.BORDER_REPLICATE)
+    block += _EPS
+    cv2.sqrt(block, block)
+    hist /= block.reshape(n, hc, wc, 1)
+    np.minimum(hist, _CLIP, out=hist)
     out = np.empty((n, CHANNELS, hc, wc), np.float32)
-    np.multiply(hist, 1.0 / np.sqrt(block + _EPS)[:, None], out=out[:, :ORIENTATIONS])
-    np.minimum(out[:, :ORIENTATIONS], _CLIP, out=out[:, :ORIENTATIONS])
-    out[:, :ORIENTATIONS] *= 0.5 / _CLIP
+    np.multiply(hist.transpose(0, 3, 1, 2), 0.5 / _CLIP, out=out[:, :ORIENTATIONS])
     out[:, ORIENTATIONS] = grey_cells
     return out

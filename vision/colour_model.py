@@ -49,6 +49,16 @@ class ColourModel:
         self.fg: np.ndarray | None = None
         self.bg: np.ndarray | None = None
         self._lut: np.ndarray | None = None
+        self._binned: tuple[np.ndarray, np.ndarray] | None = None  # the last patch and its bins
+
+    def _bins(self, patch_bgr: np.ndarray) -> np.ndarray:
+        """Bins of a patch, kept for the last one: the tracker back-projects a window and then learns
+        from the very same array (patches are never written to after they are cut)."""
+        if self._binned is not None and self._binned[0] is patch_bgr:
+            return self._binned[1]
+        idx = bin_index(patch_bgr)
+        self._binned = (patch_bgr, idx)
+        return idx
 
     @property
     def ready(self) -> bool:
@@ -61,7 +71,7 @@ class ColourModel:
         The first call sets them; later calls blend at `rate` (default the
         model's learning rate). Distractor pixels join the background.
         """
-        idx = bin_index(patch_bgr)
+        idx = self._bins(patch_bgr)
         fg, bg = _hist(idx, fg_mask), _hist(idx, bg_mask)
         if distractor_mask is not None and distractor_mask.any():
             bg = bg + self.distractor_weight * _hist(idx, distractor_mask)
@@ -78,7 +88,7 @@ class ColourModel:
         """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""
         if self._lut is None:
             raise RuntimeError("colour model: likelihood asked before anything was learnt")
-        return self._lut[bin_index(patch_bgr)]
+        return self._lut[self._bins(patch_bgr)]
 
     def similarity(self, patch_bgr: np.ndarray, mask: np.ndarray) -> float:
         """Bhattacharyya coefficient (0..1) between the object histogram and the pixels under `mask`."""

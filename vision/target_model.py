@@ -96,6 +96,10 @@ class TargetModel:
         self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
         self._fy = np.fft.fftfreq(hc)[:, None]
         self._fx = np.fft.rfftfreq(wc)[None, :]
+        self._fy_full = np.fft.fftfreq(hc)[None, :]
+        self._fx_full = np.fft.fftfreq(wc)[None, :]
+        self._fine_phase = (np.exp(2j * np.pi * _FINE[:, None] * self._fy_full),
+                            np.exp(2j * np.pi * _FINE[:, None] * self._fx_full))
         self._num: np.ndarray | None = None
         self._den: np.ndarray | None = None
         self.colour = ColourModel(cfg.colour_rate, cfg.distractor_weight)
@@ -273,11 +277,12 @@ class TargetModel:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
         map) and the colour response bilinearly, merged, on a grid of 1/8 cell round the cell peak."""
         hc, wc = cf.shape
-        spec = np.fft.fft2(cf)
-        ey = np.exp(2j * np.pi * np.outer(py + _FINE, np.fft.fftfreq(hc)))
-        ex = np.exp(2j * np.pi * np.outer(px + _FINE, np.fft.fftfreq(wc)))
-        rows = (ey[:, :, None] * spec[None]).sum(axis=1)  # (fine y, wc)
-        fine_cf = np.real((rows[:, None, :] * ex[None, :, :]).sum(axis=2)) / (hc * wc)
+        spec = cv2.dft(np.ascontiguousarray(cf, np.float32), flags=cv2.DFT_COMPLEX_OUTPUT).view(np.complex64)[..., 0]
+        ey, ex = self._fine_phase
+        # phases at (peak + fine offset) = the fine offsets' (kept) times the peak's: two small matrix products
+        ry = ey * np.exp(2j * np.pi * py * self._fy_full)
+        rx = ex * np.exp(2j * np.pi * px * self._fx_full)
+        fine_cf = np.real((ry @ spec) @ rx.T) / (hc * wc)
         gx = np.broadcast_to((px + _FINE)[None, :], (_FINE.size, _FINE.size)).astype(np.float32)
         gy = np.broadcast_to((py + _FINE)[:, None], (_FINE.size, _FINE.size)).astype(np.float32)
         fine_col = cv2.remap(col, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
