@@ -45,6 +45,8 @@ from vision.types import Rect
 
 _MAX_CANDIDATES = 8  # outside windows verified per frame while lost
 _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
+_FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
+_FINE_Y = np.ascontiguousarray(_FINE_X.T)
 
 
 @dataclass(frozen=True)
@@ -283,9 +285,8 @@ class TargetModel:
         ry = ey * np.exp(2j * np.pi * py * self._fy_full)
         rx = ex * np.exp(2j * np.pi * px * self._fx_full)
         fine_cf = np.real((ry @ spec) @ rx.T) / (hc * wc)
-        gx = np.broadcast_to((px + _FINE)[None, :], (_FINE.size, _FINE.size)).astype(np.float32)
-        gy = np.broadcast_to((py + _FINE)[:, None], (_FINE.size, _FINE.size)).astype(np.float32)
-        fine_col = cv2.remap(col, gx, gy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_REPLICATE)
         m = self.cfg.merge
         fine = (1.0 - m) * fine_cf + m * fine_col
         j, i = np.unravel_index(int(np.argmax(fine)), fine.shape)
