@@ -55,6 +55,7 @@ class ScaleFilter:
         self._map_y = np.ascontiguousarray(np.broadcast_to((ph - 1) / 2.0 + v[None, :, None] * fy,
                                                            (scales, mh, mw)).reshape(scales * mh, mw))
         self.last_features: np.ndarray | None = None  # unwindowed, from the last estimate
+        self._last_xsf: np.ndarray | None = None  # their windowed DFT, until the next learning step
 
     def features(self, image: np.ndarray, centre: tuple[float, float], size: tuple[float, float]) -> np.ndarray:
         """(scales, D) features of the samples at `centre`, sizes `size` times each factor (unwindowed)."""
@@ -69,12 +70,16 @@ class ScaleFilter:
               rate: float | None = None, shift: int | None = None) -> None:
         """Learn from the samples at `centre`/`size`; with `shift` (and image None), from the last
         estimate's samples rolled by that many scale steps (about what a new cut would give)."""
-        if shift is not None and self.last_features is not None:
-            feats = np.roll(self.last_features, -shift, axis=0)
+        if shift == 0 and self._last_xsf is not None:  # the estimate's own samples: their DFT is at hand
+            xsf = self._last_xsf
         else:
-            assert image is not None
-            feats = self.features(image, centre, size)
-        xsf = _dft_scales(feats * self._hann)
+            if shift is not None and self.last_features is not None:
+                feats = np.roll(self.last_features, -shift, axis=0)
+            else:
+                assert image is not None
+                feats = self.features(image, centre, size)
+            xsf = _dft_scales(feats * self._hann)
+        self._last_xsf = None
         num = self._ysf * np.conj(xsf)
         den = np.real(xsf * np.conj(xsf)).sum(axis=1)
         if self._num is None or self._den is None:
@@ -89,7 +94,7 @@ class ScaleFilter:
         if self._num is None or self._den is None:
             return 1.0, 0
         self.last_features = feats = self.features(image, centre, size)
-        zsf = _dft_scales(feats * self._hann)
+        self._last_xsf = zsf = _dft_scales(feats * self._hann)
         resp = np.real(np.fft.ifft((self._num * zsf).sum(axis=1) / (self._den + self.lam)))
         best = int(np.argmax(resp))
         j = (best + (self.n - 1) // 2) % self.n

@@ -98,6 +98,7 @@ class TargetModel:
         self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
         self._fy = np.fft.fftfreq(hc)[:, None]
         self._fx = np.fft.rfftfreq(wc)[None, :]
+        self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc // 2 + 1)[None, :])).astype(np.float32)
         self._fy_full = np.fft.fftfreq(hc)[None, :]
         self._fx_full = np.fft.fftfreq(wc)[None, :]
         self._fine_phase = (np.exp(2j * np.pi * _FINE[:, None] * self._fy_full),
@@ -156,6 +157,7 @@ class TargetModel:
         self._fg = (np.abs(xs - cx) <= fw / 2.0) & (np.abs(ys - cy) <= fh / 2.0)
         self._bg = ~((np.abs(xs - cx) <= bw / 2.0) & (np.abs(ys - cy) <= bh / 2.0))
         self._obj = (max(1, int(round(bw))), max(1, int(round(bh))))
+        self._mask_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     def _window(self, image: np.ndarray, centre: tuple[float, float]) -> np.ndarray:
         tw, th = self.tsize
@@ -194,11 +196,7 @@ class TargetModel:
             r = self.cfg.cf_rate if rate is None else rate
             self._num = (1.0 - r) * self._num + r * num
             self._den = (1.0 - r) * self._den + r * den
-        fg, bg = self._fg, self._bg
-        if sx or sy:
-            c = self.cfg.cell
-            fg = np.roll(fg, (sy * c, sx * c), axis=(0, 1))
-            bg = np.roll(bg, (sy * c, sx * c), axis=(0, 1))
+        fg, bg = self._shifted_masks(sx, sy)
         dis = self._distractor_mask() & bg if self._distractors else None
         self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else None)
         if self.scaler is not None:
@@ -206,6 +204,18 @@ class TargetModel:
                 self.scaler.learn(image, self.centre, self.size, rate=1.0)
             elif scale_shift is not None:
                 self.scaler.learn(None, self.centre, self.size, shift=scale_shift)
+
+    def _shifted_masks(self, sx: int, sy: int) -> tuple[np.ndarray, np.ndarray]:
+        """The object and ring masks moved by whole cells (kept: a target moves by a few cells at most)."""
+        key = (sx, sy)
+        got = self._mask_cache.get(key)
+        if got is None:
+            c = self.cfg.cell
+            got = (np.roll(self._fg, (sy * c, sx * c), axis=(0, 1)), np.roll(self._bg, (sy * c, sx * c), axis=(0, 1)))
+            if len(self._mask_cache) > 64:
+                self._mask_cache.clear()
+            self._mask_cache[key] = got
+        return got
 
     def _distractor_mask(self) -> np.ndarray:
         tw, th = self.tsize
@@ -218,9 +228,10 @@ class TargetModel:
     def _responses(self, patch: np.ndarray, zf: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """CF and colour response maps on the cell grid, centred (index hc//2, wc//2 = no shift), and the PSR."""
         assert self._num is not None and self._den is not None
-        cf = np.fft.irfft2((self._num * zf).sum(axis=0) / (self._den + self.cfg.lam), s=self._hann.shape)
-        wc, hc = self.cells
-        cf = np.roll(cf, (hc // 2, wc // 2), axis=(0, 1)).astype(np.float32)
+        # centred by the spectrum: a circular shift by half of an even size flips the sign of odd frequencies
+        spec = (self._num * zf).sum(axis=0) / (self._den + self.cfg.lam)
+        spec *= self._half_shift
+        cf = np.fft.irfft2(spec, s=self._hann.shape).astype(np.float32)
         lik = self.colour.likelihood(patch)
         ow, oh = self._obj
         box = cv2.boxFilter(lik, -1, (min(ow, lik.shape[1]), min(oh, lik.shape[0])), normalize=True,
