@@ -14,6 +14,8 @@ its 17 patches in one pass.
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -44,9 +46,15 @@ def crop_resize(image: np.ndarray, cx: float, cy: float, w: float, h: float, out
         reg = image[cy0:cy1, cx0:cx1]
         if (cx0, cy0, cx1, cy1) != (x0, y0, x1, y1):
             reg = cv2.copyMakeBorder(reg, cy0 - y0, y1 - cy1, cx0 - x0, x1 - cx1, cv2.BORDER_REPLICATE)
-    # averaging only where bilinear would skip pixels (more than 2:1)
-    interp = cv2.INTER_AREA if reg.shape[1] > 2 * out_w or reg.shape[0] > 2 * out_h else cv2.INTER_LINEAR
-    return cv2.resize(reg, (out_w, out_h), interpolation=interp)
+    # averaging only where bilinear would skip pixels (more than 2:1); then by a whole factor k (OpenCV's
+    # fast exact path for area averaging) after a bilinear step of at most 2:1 to k times the output,
+    # several times cheaper than a general area resize of a large region
+    ratio = max(reg.shape[1] / out_w, reg.shape[0] / out_h)
+    if ratio <= 2.0:
+        return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_LINEAR)
+    k = int(math.ceil(ratio / 2.0))
+    mid = cv2.resize(reg, (k * out_w, k * out_h), interpolation=cv2.INTER_LINEAR)
+    return cv2.resize(mid, (out_w, out_h), interpolation=cv2.INTER_AREA)
 
 
 def grey(patch_bgr: np.ndarray) -> np.ndarray:
