@@ -37,7 +37,7 @@ class ScaleFilter:
         sigma = math.sqrt(scales) / 4.0  # DSST's scale label width: 1/4 of sqrt(number of scales)
         i = np.arange(scales) - (scales - 1) // 2
         ys = np.exp(-0.5 * (i / sigma) ** 2)
-        self._ysf = np.fft.fft(np.roll(ys, -((scales - 1) // 2)))[:, None]
+        self._ysf = np.fft.fft(np.roll(ys, -((scales - 1) // 2))).astype(np.complex64)[:, None]  # as the features
         self._num: np.ndarray | None = None
         self._den: np.ndarray | None = None
         # The largest sample is cut once, at the model's resolution for that scale; every sample is then

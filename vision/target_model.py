@@ -90,14 +90,15 @@ class TargetModel:
         iy = np.arange(hc) - hc // 2
         ix = np.arange(wc) - wc // 2
         y = np.exp(-0.5 * (iy[:, None] ** 2 + ix[None, :] ** 2) / (sig * sig))
-        self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1)))
+        # complex64 like the features' spectra (single precision all through: no mixed-type temporaries)
+        self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1))).astype(np.complex64)
         tw, th = self.tsize
         gx = (tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)
         gy = (th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)
         self._col_x = np.ascontiguousarray(np.broadcast_to(gx[None, :], (hc, wc)), dtype=np.float32)
         self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
-        self._fy = np.fft.fftfreq(hc)[:, None]
-        self._fx = np.fft.rfftfreq(wc)[None, :]
+        self._fy = np.fft.fftfreq(hc)[:, None].astype(np.float32)
+        self._fx = np.fft.rfftfreq(wc)[None, :].astype(np.float32)
         self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc // 2 + 1)[None, :])).astype(np.float32)
         self._fy_full = np.fft.fftfreq(hc)[None, :]
         self._fx_full = np.fft.fftfreq(wc)[None, :]
@@ -187,7 +188,7 @@ class TargetModel:
         if xf is None:
             xf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
         if dx != sx or dy != sy:
-            xf = xf * np.exp(2j * np.pi * (self._fy * (dy - sy) + self._fx * (dx - sx)))
+            xf = xf * np.exp(np.complex64(2j * np.pi) * (self._fy * np.float32(dy - sy) + self._fx * np.float32(dx - sx)))
         num = np.conj(xf) * self._yf
         den = np.real(xf * np.conj(xf)).sum(axis=0)
         if first:
