@@ -14,8 +14,6 @@ its 17 patches in one pass.
 
 from __future__ import annotations
 
-import math
-
 import cv2
 import numpy as np
 
@@ -30,8 +28,8 @@ def crop_resize(image: np.ndarray, cx: float, cy: float, w: float, h: float, out
 
     Cost depends only on the output size and the region (never on the
     frame's size): the region is a view of the frame, a border outside the
-    image is replicated, and downscaling averages (INTER_AREA) so fine
-    texture does not alias.
+    image is replicated, and downscaling filters first (Gaussian pyramid
+    halvings, then bilinear at 2:1 at most) so fine texture does not alias.
     """
     H, W = image.shape[:2]
     w, h = max(1.0, w), max(1.0, h)
@@ -46,15 +44,14 @@ def crop_resize(image: np.ndarray, cx: float, cy: float, w: float, h: float, out
         reg = image[cy0:cy1, cx0:cx1]
         if (cx0, cy0, cx1, cy1) != (x0, y0, x1, y1):
             reg = cv2.copyMakeBorder(reg, cy0 - y0, y1 - cy1, cx0 - x0, x1 - cx1, cv2.BORDER_REPLICATE)
-    # averaging only where bilinear would skip pixels (more than 2:1); then by a whole factor k (OpenCV's
-    # fast exact path for area averaging) after a bilinear step of at most 2:1 to k times the output,
-    # several times cheaper than a general area resize of a large region
-    ratio = max(reg.shape[1] / out_w, reg.shape[0] / out_h)
-    if ratio <= 2.0:
-        return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_LINEAR)
-    k = int(math.ceil(ratio / 2.0))
-    mid = cv2.resize(reg, (k * out_w, k * out_h), interpolation=cv2.INTER_LINEAR)
-    return cv2.resize(mid, (out_w, out_h), interpolation=cv2.INTER_AREA)
+    # Shrinking by more than 2:1: halved by Gaussian pyramid steps (cheap, and they filter out the detail
+    # a bilinear step would alias) until at most 2:1 is left for the bilinear resize; a general area
+    # resize of a large region cost 0.2 ms a frame
+    while reg.shape[1] > 2 * out_w and reg.shape[0] > 2 * out_h:
+        reg = cv2.pyrDown(reg)
+    if reg.shape[1] > 2 * out_w or reg.shape[0] > 2 * out_h:  # a very long region: the rest by area
+        return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_AREA)
+    return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_LINEAR)
 
 
 def grey(patch_bgr: np.ndarray) -> np.ndarray:

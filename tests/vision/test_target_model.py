@@ -47,6 +47,37 @@ def test_hog_cells_put_a_vertical_edge_in_the_horizontal_gradient_bin():
     assert np.allclose(f[0, ORIENTATIONS, :, :3], -0.5) and np.allclose(f[0, ORIENTATIONS, :, 5:], 0.5)
 
 
+def test_hog_cells_split_a_gradient_between_its_two_nearest_bins_linearly():
+    # a ramp at 30 degrees: 1.5 bins of 20 degrees, so half its magnitude in bin 1 and half in bin 2
+    ys, xs = np.mgrid[0:32, 0:32].astype(np.float32)
+    a = math.radians(30.0)
+    g = 0.01 * (xs * math.cos(a) + ys * math.sin(a))
+    cell = hog_cells(g, 4)[0, :ORIENTATIONS, 3, 3]
+    assert cell[1] == pytest.approx(cell[2], rel=1e-3) and cell[1] > 0
+    assert np.allclose(np.delete(cell, [1, 2]), 0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("ratio", [2.3, 3.7, 7.9])
+def test_crop_resize_averages_a_large_region_instead_of_aliasing(ratio):
+    # a one-pixel checkerboard shrunk several times must come out an even grey, not a beat pattern
+    board = ((np.indices((400, 400)).sum(axis=0) % 2) * 255).astype(np.uint8)
+    img = np.dstack([board] * 3)
+    out = crop_resize(img, 200.0, 200.0, 40 * ratio, 40 * ratio, 40, 40)
+    assert abs(float(out.mean()) - 127.5) < 6 and float(out.std()) < 12
+
+
+def test_colour_model_back_projects_each_new_patch_not_the_last_one():
+    m = ColourModel()
+    a = np.zeros((20, 20, 3), np.uint8)
+    a[5:15, 5:15] = (30, 120, 230)
+    inner = np.zeros((20, 20), bool)
+    inner[5:15, 5:15] = True
+    m.learn(a, inner, ~inner)
+    assert m.likelihood(a)[10, 10] > 0.9
+    b = np.zeros_like(a)  # another array, all background colour
+    assert float(m.likelihood(b).max()) < 0.1
+
+
 @settings(max_examples=30, deadline=None)
 @given(st.floats(-50, 400), st.floats(-50, 300), st.floats(1, 200), st.floats(1, 200), st.integers(4, 64))
 def test_crop_resize_gives_the_asked_size_anywhere_even_off_the_image(cx, cy, w, h, out):
