@@ -23,7 +23,7 @@ from __future__ import annotations
 import abc
 import logging
 import math
-from typing import Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 from drivers import safety_net
 from drivers.errors import DeviceClosed
@@ -136,7 +136,8 @@ class DriveBase(Device):
         """Command zero velocity now. Must be safe to call at any time, even half-open."""
 
     def state(self) -> BaseState:
-        """The newest state the device reported (never blocks); a failed runner is re-raised first."""
+        """The newest state the device reported (never blocks); closed or a failed runner raises first."""
+        self._check_not_closed()
         self._check_failed()
         return self._state_now()
 
@@ -160,6 +161,20 @@ class DriveBase(Device):
 
     def _release(self) -> None:
         """Free the transport after the stop was sent."""
+
+    def _stop_on_failure(self, runner: Any, stop_bytes: Callable[[], bytes]) -> None:
+        """Have `runner` write this base's stop straight onto its port the moment its thread fails.
+
+        Why: a dead reader or writer leaves the wheels on their last command until the
+        firmware's own watchdog; the next drive()/state()/stop() may be a tick away or
+        never come. Shared by every runner-based driver (P2OS, Kobuki, MAVLink PWM).
+        """
+
+        def hook(exc: BaseException) -> None:
+            if runner.write_direct(stop_bytes()):
+                log.warning("%s: stop written straight to the port after the failure (%r)", self.name, exc)
+
+        runner.on_failure = hook
 
 
 class PanTilt(Device):
@@ -219,9 +234,15 @@ class PanTilt(Device):
     def home(self) -> None:
         self.move_to(0.0, 0.0)
 
-    @abc.abstractmethod
     def position(self) -> PanTiltState:
-        """Newest known position (never blocks on the wire)."""
+        """Newest known position (never blocks on the wire); closed or a failed runner raises first."""
+        self._check_not_closed()
+        self._check_failed()
+        return self._position_now()
+
+    def _position_now(self) -> PanTiltState:
+        """The driver's newest position, without the checks `position()` makes (or override `position`)."""
+        raise NotImplementedError(f"{type(self).__name__} implements neither position() nor _position_now()")
 
     def zoom_to(self, fraction: float) -> None:
         """Zoom 0 (wide) .. 1 (tele); heads without zoom ignore it."""

@@ -20,6 +20,11 @@ Any exception in a runner's thread, its port or the session (or the driver's
 event handler) is recorded, never lost, and `check()` re-raises it as
 `DeviceFailed` naming the device, from the driver's next `state()`/`drive()`.
 
+A driver may set `on_failure`: it is called once, from the thread that
+recorded the first failure, the moment it is recorded, so a base can put
+its stop straight on the port (`write_direct`) while the port still takes
+bytes, instead of waiting for the next call to find the failure.
+
 Writes: `send()` queues a normal write; a queued write with the same `key`
 is replaced by the newer one (a slow link never sends a motion command
 older than one already decided). `send_urgent()` goes out before anything
@@ -88,6 +93,9 @@ class Runner(abc.ABC):
         self._writing = False  # a write is in the port's hands right now (guarded by _qlock)
         self.writes = 0  # port writes made, for tests and benches
         self.urgent_writes = 0
+        self.direct_writes = 0
+        # Called once with the first failure, from the thread that recorded it (see the module docstring).
+        self.on_failure: Callable[[BaseException], None] | None = None
 
     # ---- writes --------------------------------------------------------------
     def send(self, data: bytes, key: Hashable | None = None) -> None:
@@ -157,6 +165,27 @@ class Runner(abc.ABC):
                 return
             self._write_one(*item)
 
+    def write_direct(self, data: bytes) -> bool:
+        """Write `data` on the port now, past the queues (the threads are gone); False if the port refused.
+
+        For a stop after a failure: waits (briefly) for a write already in the port's
+        hands so the bytes do not interleave, never raises (the port may be what died).
+        """
+        if not data:
+            return False
+        port = self.port
+        if getattr(port, "closed", False):
+            return False
+        with self._qlock:
+            self._qlock.wait_for(lambda: not self._writing, WAIT_SLICE)
+        try:
+            port.write(data)
+        except Exception as exc:  # noqa: BLE001 - the port may be the thing that died
+            log.debug("%s: direct write failed on %s (%r)", self.name, port.url, exc)
+            return False
+        self.direct_writes += 1
+        return True
+
     def wait_written(self, timeout: float = JOIN_TIMEOUT) -> bool:
         """Until every queued write is in the port's hands (real seconds, bounded); False if it timed out."""
         self._kick()
@@ -206,6 +235,12 @@ class Runner(abc.ABC):
             self._failure, self._where = exc, where
             if not self._closed:
                 log.error("%s: %s failed on %s: %r", self.name, where, self.port.url, exc)
+                hook = self.on_failure
+                if hook is not None:
+                    try:
+                        hook(exc)
+                    except Exception as hook_exc:  # noqa: BLE001 - the first failure is what check() reports
+                        log.error("%s: on_failure hook failed: %r", self.name, hook_exc)
         with self.lock:
             self._changed.notify_all()
 

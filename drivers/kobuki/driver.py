@@ -126,6 +126,7 @@ class KobukiBase(DriveBase, Speaker):
     def _start_runner(self, port: Port) -> None:
         runner = self._make_runner(self.session, port, self.clock, name=self.name, on_events=self._on_events)
         self._runner = runner
+        self._stop_on_failure(runner, self._failure_stop_bytes)  # the stop goes out as the thread dies
         runner.start()
 
     def _release(self) -> None:
@@ -174,15 +175,11 @@ class KobukiBase(DriveBase, Speaker):
 
     def _stop_directly(self) -> None:
         """The runner's threads are gone: write the stop on the port ourselves if it still takes bytes."""
-        port = self._port
-        if port is None or port.closed:
-            return
-        try:
-            with self._runner.lock:
-                data = self.session.stop(self.clock.now())
-            port.write(data)
-        except Exception as exc:  # noqa: BLE001 - the port may be the thing that died
-            log.debug("%s: no stop after the failure (%s)", self.name, exc)
+        self._runner.write_direct(self._failure_stop_bytes())
+
+    def _failure_stop_bytes(self) -> bytes:
+        with self._runner.lock:
+            return self.session.stop(self.clock.now())
 
     def _may_reconnect(self, exc: BaseException) -> bool:
         return self.config.reconnect and self._own_port and self._opened and isinstance(exc, PortError)

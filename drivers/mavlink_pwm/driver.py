@@ -95,6 +95,7 @@ class MavlinkPwmBase(DriveBase):
         try:
             runner = self._make_runner(self.session, port, self.clock, name=self.name, on_events=self._on_events)
             self._runner = runner
+            self._stop_on_failure(runner, self._failure_neutral_bytes)  # neutral goes out as the thread dies
             with runner.lock:
                 self.session.start(self.clock.now())
             runner.start()  # our first heartbeat goes out at once
@@ -158,15 +159,11 @@ class MavlinkPwmBase(DriveBase):
 
     def _neutral_directly(self) -> None:
         """The runner's threads are gone: write neutral on the port ourselves if it still takes bytes."""
-        port = self._port
-        if port is None or port.closed:
-            return
-        try:
-            with self._runner.lock:
-                data = self.session.stop(self.clock.now())
-            port.write(data)
-        except Exception as exc:  # noqa: BLE001 - the port may be the thing that died
-            log.debug("%s: no neutral after the failure (%s)", self.name, exc)
+        self._runner.write_direct(self._failure_neutral_bytes())
+
+    def _failure_neutral_bytes(self) -> bytes:
+        with self._runner.lock:
+            return self.session.stop(self.clock.now())
 
     # ---- events from the session (the runner's thread, runner.lock held) -------------
     def _on_events(self, events: list, now: float) -> None:

@@ -10,6 +10,9 @@ class converts m/s and rad/s to the protocol's units, turns SIPs into
 
 Safety: `stop()` goes out through `send_urgent`, before anything queued,
 and drops queued motion commands; it never waits for a write or a handler.
+When the runner records a failure, its `on_failure` hook writes the stop
+straight onto the port at once (if it still takes bytes), and so does any
+later `stop()`.
 A SIP gap longer than `stale_after` commands a stop; one longer than
 `lost_after` marks the base lost (drive() raises DeviceTimeout, or a
 re-handshake with back-off starts when the config asks); a dead port is
@@ -171,7 +174,10 @@ class P2OS(DriveBase, Speaker):
         data = session.stop_bytes()  # no lock: a stop must not wait for the reader's handler
         if data:
             session.note_sent(self.clock.now())
-            runner.send_urgent(data, supersedes=MOTION)
+            if runner.failure is not None:  # the threads are gone: straight onto the port if it still writes
+                runner.write_direct(data)
+            else:
+                runner.send_urgent(data, supersedes=MOTION)
 
     def poll(self, now: float) -> None:
         """Lockstep service (the runner drains the port, feeds the session, sends what is due)."""
@@ -199,6 +205,7 @@ class P2OS(DriveBase, Speaker):
         self._session = P2OSSession(self.config, name=self.name, url=port.url, serial="://" not in port.url,
                                     reconnecting=reconnecting)
         self._runner = self._make_runner(self._session, port, self.clock, name=self.name, on_events=self._on_events)
+        self._stop_on_failure(self._runner, self._session.stop_bytes)  # the stop goes out as the thread dies
         self._runner.start()
 
     def _connect(self) -> None:

@@ -291,7 +291,7 @@ class ViscaPanTilt(PanTilt):
         self.answered.notify_all()
 
     # ---- PanTilt -----------------------------------------------------------------------
-    def position(self) -> PanTiltState:
+    def _position_now(self) -> PanTiltState:
         if self._dead is not None:
             raise self._dead
         self._raise_failure()
