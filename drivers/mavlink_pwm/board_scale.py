@@ -149,11 +149,19 @@ class BoardMixer:
     Steering above trim turns clockwise (right), ArduPilot's convention, so it is fed -w. Each wanted value
     is rounded to what the board can express and the remainder is carried into the next call while the
     sign holds, so a speed between two whole percents comes out right on average.
+
+    With `max_v`/`max_w`, no single command may put the wheels past them: where the rounding (or
+    the carry) lands beyond a limit, the channel that overshoots its ask most steps towards trim one
+    microsecond at a time until the board's speeds are within (at the limits this rounds toward zero;
+    the mean there is a little under the ask, never over).
     """
 
-    def __init__(self, scale: BoardScale, wheel_base: float) -> None:
+    def __init__(self, scale: BoardScale, wheel_base: float, max_v: float | None = None,
+                 max_w: float | None = None) -> None:
         self.scale = scale
         self.wheel_base = wheel_base
+        self.max_v = max_v
+        self.max_w = max_w
         self._carry = [0.0, 0.0]
         self._sign = [0, 0]
 
@@ -170,20 +178,45 @@ class BoardMixer:
     def channels(self, v: float, w: float) -> tuple[int, int]:
         if not (math.isfinite(v) and math.isfinite(w)):
             raise ValueError(f"drive command must be finite, got v={v!r} w={w!r}")
-        out = []
-        for i, (want, rc) in enumerate(zip(self.wanted(v, w), (self.scale.throttle, self.scale.steering))):
+        rcs = (self.scale.throttle, self.scale.steering)
+        wants = self.wanted(v, w)
+        targets, out = [], []
+        for i, (want, rc) in enumerate(zip(wants, rcs)):
             carry = self._carry[i]
             sign = (want > 0) - (want < 0)
             if sign != self._sign[i]:
                 carry = 0.0  # a stop, or a change of direction: nothing owed
             self._sign[i] = sign
-            target = want + carry
-            pulse = rc.nearest_pulse(target)
-            owed = (target - rc.value(pulse)) if want != 0 else 0.0
+            targets.append(want + carry)
+            out.append(rc.nearest_pulse(want + carry))
+        self._within_limits(out, wants)
+        for i, (want, rc) in enumerate(zip(wants, rcs)):
+            owed = (targets[i] - rc.value(out[i])) if want != 0 else 0.0
             step = rc.high / (rc.max - rc.trim - rc.dead_zone) + 1.0  # about one pulse's worth, and a bit
             self._carry[i] = max(-step, min(step, owed))  # what the board cannot give at all is not owed
-            out.append(pulse)
         return out[0], out[1]
+
+    def _over(self, pulses: list[int]) -> bool:
+        v, w = self.scale.speeds(pulses[0], pulses[1], self.wheel_base)
+        tol = 1e-9
+        return ((self.max_v is not None and abs(v) > self.max_v * (1 + tol))
+                or (self.max_w is not None and abs(w) > self.max_w * (1 + tol)))
+
+    def _within_limits(self, pulses: list[int], wants: tuple[float, float]) -> None:
+        """Step the most overshooting channel towards trim until the board's speeds are within the limits."""
+        rcs = (self.scale.throttle, self.scale.steering)
+        for _ in range(4 * sum(rc.max - rc.min for rc in rcs)):  # bounded: each step moves one pulse 1 us
+            if not self._over(pulses):
+                return
+            moving = [i for i in (0, 1) if pulses[i] != rcs[i].trim]
+            if not moving:
+                return
+            # the channel whose whole value overshoots its ask the most (in its own full scale) gives first
+            i = max(moving, key=lambda j: (abs(rcs[j].value(pulses[j])) - abs(wants[j])) / rcs[j].high)
+            rc = rcs[i]
+            pulses[i] += -1 if pulses[i] > rc.trim else 1
+            if rc.trim - rc.dead_zone <= pulses[i] <= rc.trim + rc.dead_zone:
+                pulses[i] = rc.trim  # inside the dead zone: nothing moves, say so with trim
 
     def reset(self) -> None:
         self._carry = [0.0, 0.0]

@@ -121,7 +121,7 @@ class MavlinkPwmBase(DriveBase):
         if scale is None:
             self._board_mixer = None
             return
-        self._board_mixer = BoardMixer(scale, cfg.wheel_base)
+        self._board_mixer = BoardMixer(scale, cfg.wheel_base, max_v=cfg.max_v, max_w=cfg.max_w)
         with self._runner.lock:
             self._tel.use_output_calibration(scale.output_calibration(cfg.left.channel),
                                              scale.output_calibration(cfg.right.channel))
