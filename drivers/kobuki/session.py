@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 
 from drivers.kobuki import codec
+from drivers.line_noise import NoiseReport
 from drivers.kobuki.feedback import Feedback, decode_feedback
 
 log = logging.getLogger(__name__)
@@ -74,6 +75,7 @@ class KobukiSession:
         self.refresh_interval = refresh_interval
         self.identity_timeout = identity_timeout
         self.name = name
+        self.noise = NoiseReport(name, log, what="bytes of garbage or bad packets (resync)")
         self._parser = codec.PacketParser()
         self._out = bytearray()
         self._now = -math.inf
@@ -105,7 +107,7 @@ class KobukiSession:
         dropped = self._parser.dropped_bytes - before
         if dropped:
             events.append(Resync(now, dropped))
-            log.info("%s: skipped %d bytes of garbage or bad packets (resync)", self.name, dropped)
+            self.noise.skipped(dropped, now)
         for payload in payloads:
             fb = decode_feedback(payload)
             self._on_feedback(fb, now, events)
@@ -136,6 +138,7 @@ class KobukiSession:
     def poll(self, now: float) -> bytes:
         """The link-loss and command watchdogs, the keep-alive refresh, then whatever is queued."""
         self._now = max(self._now, now)
+        self.noise.poll(now)
         self._service(now)
         return self.take()
 

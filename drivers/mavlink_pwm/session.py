@@ -37,6 +37,7 @@ from drivers.errors import DeviceError, DeviceTimeout
 from drivers.mavlink_pwm import models
 from drivers.mavlink_pwm.board_scale import SPEED_PARAMS, BoardScale, param_names
 from drivers.mavlink_pwm.codec import MavCodec
+from drivers.line_noise import NoiseReport
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.telemetry import BoardStatus
 
@@ -116,6 +117,8 @@ class MavlinkPwmSession:
         self.error: DeviceError | None = None
         self._lost_drive_logged = False
         self._bad_logged = 0
+        self._junk_logged = 0
+        self.noise = NoiseReport(name, log, what="garbage bytes (corrupt or unauthenticated MAVLink frames)")
         self._next_hb = 0.0
         self._next_refresh = 0.0
         self._now = -math.inf
@@ -243,10 +246,11 @@ class MavlinkPwmSession:
         if now >= self._next_refresh and self.error is None:  # after an error only the failure's neutral goes out
             self._send_pulses(now)
         bad = self.codec.bad_frames + self.codec.rejected
-        if bad > self._bad_logged:
-            log.warning("%s: skipped %d corrupt or unauthenticated MAVLink frames (%d garbage bytes) so far",
-                        self.name, bad, self.codec.garbage_bytes)
-            self._bad_logged = bad
+        junk = self.codec.garbage_bytes
+        if bad > self._bad_logged or junk > self._junk_logged:  # once per burst, however many frames it hits
+            self.noise.skipped(max(1, junk - self._junk_logged), now)
+            self._bad_logged, self._junk_logged = bad, junk
+        self.noise.poll(now)
         self._step_script(now)
         return self.take()
 

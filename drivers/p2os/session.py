@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from drivers.errors import DeviceError, DeviceTimeout, ProtocolError
+from drivers.line_noise import NoiseReport
 from drivers.p2os.codec import (SIP_TYPES, Cmd, Packet, PacketType, Parser, Sip, decode_config, decode_encoder,
                                 decode_sip, decode_sync2, encode, encode_vel2)
 from drivers.p2os.config import P2OSConfig
@@ -121,6 +122,7 @@ class P2OSSession:
 
     def __post_init__(self) -> None:
         cfg = self.config
+        self.noise = NoiseReport(self.name, log)  # garbage skipped while open, once per burst
         self.phase = "sync"  # sync, switch, settle, config, enable, open, lost, failed, closed
         self.plan: list[int | None] = ([cfg.baud] + ([b for b in FALLBACK_ORDER if b != cfg.baud]
                                                      if cfg.baud_fallback else [])) if self.serial else [None]
@@ -152,8 +154,13 @@ class P2OSSession:
             self._start_rate(now)
         if data:
             self.last_rx = now
-            for p in self.parser.feed(data):
+            parser = self.parser  # _packet may start a new one
+            before = parser.skipped
+            for p in parser.feed(data):
                 self._packet(p, now)
+            if self.phase == "open":  # while handshaking, a wrong baud rate's bytes are expected
+                self.noise.skipped(parser.skipped - before, now)
+        self.noise.poll(now)
         elif self.parser.pending and now - self.last_rx > PARTIAL_TIMEOUT:
             n = self.parser.discard_partial()
             log.debug("%s: dropped %d bytes of a packet that never finished", self.name, n)

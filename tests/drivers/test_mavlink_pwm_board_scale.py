@@ -89,3 +89,22 @@ def test_speeds_of_pulses_invert_the_mix() -> None:
     t, st_ = m.channels(0.5, 0.4)
     v, w = s.speeds(t, st_, 0.3)
     assert v == pytest.approx(0.5, abs=0.04) and w == pytest.approx(0.4, abs=0.06)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.sampled_from([0, 30, 80]))
+def test_no_single_command_puts_the_wheels_past_the_limits(fv: float, fw: float, dz: int) -> None:
+    """Rounding to whole percents plus the carried remainder once gave 0.516 m/s for a 0.5 limit."""
+    max_v, max_w, wb = 0.5, 2.0, 0.4
+    mixer = BoardMixer(scale(RC3_DZ=dz, RC1_DZ=dz), wb, max_v=max_v, max_w=max_w)
+    for _ in range(30):
+        t, s = mixer.channels(fv * max_v, fw * max_w)
+        v, w = mixer.scale.speeds(t, s, wb)
+        assert abs(v) <= max_v * (1 + 1e-9) and abs(w) <= max_w * (1 + 1e-9), (t, s, v, w)
+
+
+def test_at_the_corner_the_output_stays_close_under_the_limits() -> None:
+    mixer = BoardMixer(scale(), 0.4, max_v=0.5, max_w=2.0)
+    for _ in range(20):
+        v, w = mixer.scale.speeds(*mixer.channels(0.5, -2.0), 0.4)
+        assert 0.95 * 0.5 <= abs(v) <= 0.5 and 0.95 * 2.0 <= abs(w) <= 2.0
