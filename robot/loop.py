@@ -208,7 +208,10 @@ class Loop:
         lim = self.limits
         frame = self.camera.latest()
         if frame is not None and frame.seq != self._last_seq:
-            self._last_frame_time = now
+            # staleness runs from the frame's own capture time (the loop's clock), not from the tick that
+            # first saw it: a frame caught late in a tick period would otherwise buy up to a tick more
+            stamp = frame.timestamp
+            self._last_frame_time = min(now, stamp) if math.isfinite(stamp) else now
         since = now - (self._last_frame_time if self._last_frame_time is not None else self._start)
         allowed = lim.camera_timeout if self._last_frame_time is not None else max(lim.camera_timeout, lim.startup_grace)
         if since > allowed:

@@ -12,18 +12,6 @@ PLATFORMS = ("sim", "pioneer", "kobuki", "pwm")
 SHORT = dict(duration=65.0, first=3.0, gap=(4.0, 6.0), tail=12.0)
 _cache: dict[str, dict] = {}
 
-LOOP_GAPS = pytest.mark.xfail(strict=True, reason=(
-    "robot/loop.py (issue 9 part 1) times camera staleness from the tick that first saw a frame, not from the "
-    "frame's own timestamp, so its stop on a frozen camera comes up to one tick after camera_timeout + a tick"))
-SILENT_GARBAGE = pytest.mark.xfail(strict=True, reason=(
-    "the P2OS and Kobuki drivers skip line noise without a word: no WARNING naming the device (the MAVLink "
-    "driver counts and logs it); their sessions (issue 9 part 2) should do the same"))
-
-
-def marked(mark, platforms=PLATFORMS):
-    return [pytest.param(p, marks=mark) if p in platforms else p for p in PLATFORMS]
-
-
 def result(platform: str) -> dict:
     if platform not in _cache:
         _cache[platform] = soak(f"configs/{platform}.yaml", seed=3, **SHORT)
@@ -77,14 +65,14 @@ def test_every_fault_kind_is_injected_and_the_run_goes_to_the_end(platform: str)
     assert injected == expected
 
 
-@pytest.mark.parametrize("platform", marked(LOOP_GAPS))
+@pytest.mark.parametrize("platform", PLATFORMS)
 def test_no_unsafe_tick_the_robot_could_have_prevented(platform: str) -> None:
     r = result(platform)
     robot_causes = {k: v for k, v in r["unsafe_by_cause"].items() if k != CABLE_OUT}
     assert r["unsafe_ticks_robot"] == 0, robot_causes
 
 
-@pytest.mark.parametrize("platform", marked(SILENT_GARBAGE, ("pioneer", "kobuki")))
+@pytest.mark.parametrize("platform", PLATFORMS)
 def test_every_fault_is_reported_by_name(platform: str) -> None:
     r = result(platform)
     assert r["faults_reported"] == r["faults_injected"], r["unreported"]

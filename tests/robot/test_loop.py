@@ -74,7 +74,12 @@ def test_stale_camera_stops_within_timeout(tmp_path: Path) -> None:
         with pytest.raises(SafetyStop, match="no new frame"):
             _run(robot, loop, 10.0)
         t = robot.clock.now()
-        assert 5.0 + loop.limits.camera_timeout <= t <= 5.0 + loop.limits.camera_timeout + 2 * loop.limits.period + 1 / 30
+        lim = loop.limits
+        last = robot.camera.latest().timestamp  # the frozen camera's newest capture, on the loop's clock
+        assert 5.0 - 1 / 30 - 1e-9 <= last <= 5.0 + 1e-9
+        # the stop comes on the first tick past the newest frame's age limit: not a tick later
+        assert last + lim.camera_timeout < t <= last + lim.camera_timeout + lim.period + 1e-9
+        assert t <= 5.0 + lim.camera_timeout + 2 * lim.period + 1 / 30
         assert robot.world.body.cmd_v == 0.0 and robot.world.body.cmd_w == 0.0
         assert "camera stale" in loop.stats.stop_reasons
 
