@@ -160,10 +160,10 @@ class P2OSSession:
                 self._packet(p, now)
             if self.phase == "open":  # while handshaking, a wrong baud rate's bytes are expected
                 self.noise.skipped(parser.skipped - before, now)
-        self.noise.poll(now)
         elif self.parser.pending and now - self.last_rx > PARTIAL_TIMEOUT:
             n = self.parser.discard_partial()
             log.debug("%s: dropped %d bytes of a packet that never finished", self.name, n)
+        self.noise.poll(now)
         self._timers(now)
         events, self._events = self._events, []
         return events
