@@ -25,6 +25,7 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 import yaml
 
 from drivers.errors import ConfigError
+from drivers.yaml12 import load_yaml12
 
 _MISSING = dataclasses.MISSING
 
@@ -277,10 +278,14 @@ def read_yaml(file: str | Path) -> Any:
         text = p.read_text()
     except FileNotFoundError:
         raise ConfigError(f"file not found; check the path", str(p)) from None
+    except IsADirectoryError:
+        raise ConfigError("is a folder, expected a YAML file", str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"not a text file (byte {exc.start} is not UTF-8), expected a YAML file", str(p)) from None
     except OSError as exc:
         raise ConfigError(f"cannot read ({exc.strerror})", str(p)) from None
     try:
-        return yaml.safe_load(text)
+        return load_yaml12(text, str(p))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -297,8 +302,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not key or any(not part for part in key.split(".")):
         raise ConfigError(f"--set {text!r}: expected path.to.key=value")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
-    except yaml.YAMLError:
+        value = load_yaml12(raw) if raw.strip() else ""
+    except (yaml.YAMLError, ConfigError):
         value = raw
     return key.split("."), value
 

@@ -9,12 +9,17 @@ exit with status 2.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
+import os
+import signal
 import sys
+import threading
 from typing import Sequence
 
 from drivers.errors import ConfigError, RobotError
+from robot.cli_args import bound_numbers, check_outputs
 
 log = logging.getLogger("robot")
 
@@ -71,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(c)
 
     f = sub.add_parser("fake", help="serve a byte-level fake device on a pty, TCP or UDP port")
+    f.set_defaults(overrides=[], log_level="WARNING", log_file=None)
     fsub = f.add_subparsers(dest="device", metavar="DEVICE")
     for name, module in FAKE_SERVERS.items():
         fp = fsub.add_parser(name, help=f"fake {name} device")
@@ -159,13 +165,33 @@ def setup_logging(level: str, file: str | None) -> None:
     logging.getLogger("transitions").setLevel(max(lvl, logging.WARNING))  # it logs every callback at INFO
 
 
+def _sigterm(signum: int, frame: object) -> None:
+    """SIGTERM behaves like Ctrl-C everywhere a command has not installed its own handler (opening included)."""
+    raise KeyboardInterrupt
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe (`robot ... | head`), point stdout at /dev/null so the exit flush cannot raise."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse, run one command; every error a user can fix is one line on stderr and exit status 2."""
     ap = build_parser()
+    bound_numbers(ap)
     args = ap.parse_args(argv)
     if args.command is None:
         args = ap.parse_args(["run", *(argv or [])])
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _sigterm)
     try:
-        setup_logging(args.log_level, args.log_file)
+        check_outputs(args)
+        setup_logging(getattr(args, "log_level", "WARNING"), getattr(args, "log_file", None))
         return _dispatch(args)
     except ConfigError as exc:
         print(f"config error: {exc}", file=sys.stderr)
@@ -174,7 +200,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print(f"robot {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 0
+    except OSError as exc:
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        hint = ("; another program holds this port, choose another one or stop it"
+                if exc.errno == errno.EADDRINUSE else "")
+        print(f"error:{where} {exc.strerror or exc}{hint}", file=sys.stderr)
+        return 2
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
 
 
 def _dispatch(args: argparse.Namespace) -> int:

@@ -148,8 +148,9 @@ class RobotConfig:
     camera: CameraSection = field(default_factory=lambda: SimCameraConfig("sim"))
     camera_mount: CameraMount = field(default_factory=CameraMount)
     pantilt: PanTiltSection = field(default_factory=lambda: NoPanTiltConfig("none"))
-    perception: PerceptionSection = field(default_factory=ColourThresholdConfig)
-    behaviour: BehaviourSection = field(default_factory=SimpleFollowConfig)
+    # An empty or partial config gets the real pipeline and follower (what configs/*.yaml use), not the toys.
+    perception: PerceptionSection = field(default_factory=PerceptionConfig)
+    behaviour: BehaviourSection = field(default_factory=FollowConfig)
     speaker: SpeakerConfig = field(default_factory=SpeakerConfig)
     loop: LoopConfig = field(default_factory=LoopConfig)
     sim: SimConfig = field(default_factory=SimConfig)
