@@ -24,7 +24,7 @@ import signal
 import sys
 import threading
 from dataclasses import dataclass, field
-from typing import TextIO
+from typing import Any, TextIO
 
 from drivers.errors import ConfigError
 from drivers.types import BaseState, Pose2D
@@ -97,11 +97,19 @@ def drive(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | Non
     cfg = load_config(args.config, args.overrides)
     robot = build_robot(cfg)
     stop_flag = threading.Event()
+    opening = [True]
+
+    def on_signal(_signum: int, _frame: Any) -> None:
+        stop_flag.set()
+        if opening[0]:  # a handshake can run for seconds: give up opening at once
+            raise KeyboardInterrupt
+
     old = {}
     if threading.current_thread() is threading.main_thread():
-        old = {s: signal.signal(s, lambda *_: stop_flag.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+        old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         robot.open()
+        opening[0] = False
         res = move(robot, forward, amount, args.speed, stop_flag)
     finally:
         robot.close()

@@ -31,6 +31,7 @@ class _Interrupt:
         self.flag = threading.Event()
         self.signal_name = ""
         self.reason = StopReason.INTERRUPT
+        self.opening = False  # while devices open (a handshake can take seconds), a signal raises at once
         self._old: dict[int, Any] = {}
 
     def __enter__(self) -> "_Interrupt":
@@ -45,6 +46,8 @@ class _Interrupt:
         self.signal_name = signal.Signals(signum).name
         self.reason = StopReason.INTERRUPT if signum == signal.SIGINT else StopReason.SIGNAL
         self.flag.set()
+        if self.opening:
+            raise KeyboardInterrupt
 
     def __exit__(self, *exc: Any) -> None:
         for sig, old in self._old.items():
@@ -99,7 +102,9 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
     watchdog = None
     with _Interrupt() as intr:
         try:
+            intr.opening = True
             robot.open()
+            intr.opening = False
             # times in the summary: simulated time since the world started (so they line up with the
             # world file's scripted events); on a real robot, since the run started
             sim_t0[0] = 0.0 if robot.runner is not None else robot.clock.now()
@@ -139,6 +144,7 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
             line.close()
     if reason == "interrupted":
         exit_code = 130
+        print(f"interrupted ({intr.signal_name or 'SIGINT'}): the base was stopped", file=status_stream)
     metrics.finish(reason)
     wall = time.monotonic() - wall0
     extra: dict[str, Any] = {
