@@ -27,6 +27,7 @@ from drivers.types import BaseState
 from robot.assemble import Robot, build_robot
 from robot.config import load_config
 from robot.drive import bumper_name
+from robot.sensors import silent_sensors
 from robot.sim import wait_on
 
 log = logging.getLogger(__name__)
@@ -115,8 +116,15 @@ def check_robot(robot: Robot, out: TextIO) -> int:
     else:
         print(f"camera: NO FRAME within {REPORT_TIMEOUT:.0f} s (is the camera plugged in and free? "
               "is `camera.source` right?)", file=out)
+    silent = silent_sensors(robot.config.base, st) if fresh else []
+    for name in silent:
+        print(f"NOT REPORTING: {name} is declared but sent no reading (is it wired and powered? "
+              "or remove it from the config)", file=out)
     if not ok:
         print("\nnot every device reported in time: see above", file=out)
+        return 1
+    if silent:
+        print(f"\n{len(silent)} declared sensor(s) never reported: see above", file=out)
         return 1
     return 0
 

@@ -119,6 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--forward", type=float, metavar="METRES")
     g.add_argument("--turn", type=float, metavar="DEGREES")
     d.add_argument("--speed", type=float, default=None, help="m/s for --forward, deg/s for --turn")
+    d.add_argument("--no-sensors", action="store_true",
+                   help="move even when a declared obstacle sensor (ranger, sonar) has not reported")
     _common(d)
 
     rp = sub.add_parser("replay", help="run perception and behaviour again on a recording; report where decisions differ")

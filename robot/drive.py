@@ -26,10 +26,11 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-from drivers.errors import ConfigError
+from drivers.errors import ConfigError, RobotError
 from drivers.types import BaseState, Pose2D
 from robot.assemble import Robot, build_robot
 from robot.config import load_config
+from robot.sensors import declared_sensors, silent_sensors
 from robot.sim import wait_on
 
 log = logging.getLogger(__name__)
@@ -110,6 +111,8 @@ def drive(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | Non
     try:
         robot.open()
         opening[0] = False
+        if not getattr(args, "no_sensors", False):
+            _require_sensors(robot)
         res = move(robot, forward, amount, args.speed, stop_flag)
     finally:
         robot.close()
@@ -137,6 +140,28 @@ def report(res: DriveResult, out: TextIO) -> None:
     if res.end.pose_source != "odometry":
         print(f"note: this base's pose is {res.end.pose_source} (no wheel encoders): the distance is what was "
               "commanded, not measured; check it with a tape measure", file=out)
+
+
+SENSOR_WAIT = 3.0  # s on the robot's clock for every declared obstacle sensor's first reading (as robot check)
+
+
+def _require_sensors(robot: Robot) -> None:
+    """Refuse to move while a declared obstacle sensor is silent: it may be the base's only stop."""
+    cfg = robot.config.base
+    if not declared_sensors(cfg):
+        return
+    t0 = robot.clock.now()
+
+    def silent() -> list[str]:
+        st = robot.base.state()
+        return silent_sensors(cfg, st) if st.timestamp >= t0 else [n for n, _ in declared_sensors(cfg)]
+
+    wait_on(robot.clock, robot.runner, SENSOR_WAIT, lambda: not silent())
+    missing = silent()
+    if missing:
+        raise RobotError(f"robot drive: refusing to move: {', '.join(missing)} declared but never reported within "
+                         f"{SENSOR_WAIT:.0f} s, so nothing would stop the base before an obstacle; check the wiring "
+                         "(robot check shows every sensor), or pass --no-sensors to move without them")
 
 
 def move(robot: Robot, forward: bool, amount: float, speed: float | None = None,
