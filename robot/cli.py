@@ -185,9 +185,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Parse, run one command; every error a user can fix is one line on stderr and exit status 2."""
     ap = build_parser()
     bound_numbers(ap)
-    args = ap.parse_args(argv)
-    if args.command is None:
-        args = ap.parse_args(["run", *(argv or [])])
+    try:  # argparse exits on a bad argument (status 2, its usage and one message); in-process callers get the status
+        args = ap.parse_args(argv)
+        if args.command is None:
+            args = ap.parse_args(["run", *(argv or [])])
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
     old_term = None
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _sigterm)

@@ -167,6 +167,20 @@ def is_lost(percept: Percept, threshold: float) -> bool:
     return f is None or f.predicted or f.confidence < threshold
 
 
+def fit_box(box: Rect, width: int, height: int, flag: str = "--init") -> Rect:
+    """The box inside a width x height image: refused when less than half of it is in the image
+    (a box mostly outside would learn the floor or the wall, not the target), clipped with a warning otherwise."""
+    inside = box.clip(width, height)
+    text = f"{flag} {box.x},{box.y},{box.w},{box.h}"
+    if inside.empty or 2 * inside.area < box.area:
+        raise ConfigError(f"{text}: {'all' if inside.empty else 'more than half'} of the box lies outside the "
+                          f"{width}x{height} first frame; give a box around the target inside the image")
+    if inside != box:
+        log.warning("%s reaches outside the %dx%d first frame: clipped to %d,%d,%d,%d", text, width, height,
+                    inside.x, inside.y, inside.w, inside.h)
+    return inside
+
+
 def make_pipeline(cfg: PerceptionConfig, image: np.ndarray, init: Rect | None, hfov_deg: float,
                   t: float = 0.0) -> "Pipeline":
     """The pipeline `robot track` runs on a source whose first frame is `image` (started on `init`)."""
@@ -176,8 +190,7 @@ def make_pipeline(cfg: PerceptionConfig, image: np.ndarray, init: Rect | None, h
     cam = Intrinsics.from_fov(w, h, math.radians(hfov_deg))
     pipe = Pipeline(cfg, cam)
     if init is not None:
-        if init.clip(w, h).empty:
-            raise ConfigError(f"--init {init.x},{init.y},{init.w},{init.h} lies outside the {w}x{h} first frame")
+        init = fit_box(init, w, h)
         pipe.start(image, init, t)
     elif not cfg.target.colours:
         raise ConfigError("perception.target.colours is empty: configure a colour class "

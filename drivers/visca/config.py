@@ -17,7 +17,7 @@ class ViscaConfig:
     type: Literal["visca"] = "visca"
     port: str = spec("/dev/ttyUSB0", doc="serial device (RS-232, 8N1), socket://host:5678 for raw VISCA over "
                                          "TCP (PTZOptics-style), or udp://host:52381 for Sony VISCA over IP")
-    model: Literal["EVI-D30", "EVI-D70", "EVI-D100"] = spec(
+    model: Literal["EVI-D30", "EVI-D31", "EVI-D70", "EVI-D100"] = spec(
         "EVI-D100", doc="camera model: sets ranges, units per degree, speed and zoom tables")
     baud: int = spec(9600, ge=1200, le=115200, doc="serial speed; EVI cameras use 9600 (a D70 may be set to "
                                                    "38400)", unit="baud")

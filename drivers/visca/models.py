@@ -101,6 +101,8 @@ EVI_D100 = ViscaModel(
 )
 
 MODELS: dict[str, ViscaModel] = {m.name: m for m in (EVI_D30, EVI_D70, EVI_D100)}
+# The EVI-D31 is the D30's twin: same model id 04 02, ranges and speed table (protocol sheet, model table).
+MODELS["EVI-D31"] = EVI_D30
 
 
 def model_by_id(model_id: int) -> ViscaModel | None:

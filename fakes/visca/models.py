@@ -64,6 +64,8 @@ FAKE_MODELS = {
         _D100_TABLE, _D100_TABLE[:20],               # tilt to 14 = 125 deg/s
         0x4000, (0, 7), (0x1000, 0x8400)),
 }
+# The EVI-D31 answers as the D30 does (model id 04 02, the protocol sheet's model table).
+FAKE_MODELS["EVI-D31"] = FAKE_MODELS["EVI-D30"]
 
 # Zoom travel times are UNCONFIRMED (section 8): the fake crosses the optical range in
 # ZOOM_FULL_RANGE_S[p] seconds at variable speed p, and at p = 7 for Zoom Direct.

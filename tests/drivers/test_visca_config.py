@@ -18,7 +18,7 @@ def test_defaults_and_a_good_ip_section():
 
 
 @pytest.mark.parametrize("data, words", [
-    ({"model": "EVI-D31"}, "model"),
+    ({"model": "EVI-D90"}, "model"),
     ({"port": "udp://camera"}, "needs a host and a port number"),
     ({"port": "udp://10.0.0.2:52381", "address": 2}, "always uses camera address 1"),
     ({"address": 9}, "address"),

@@ -115,7 +115,7 @@ def test_bad_move_arguments_are_config_errors(capsys: pytest.CaptureFixture[str]
     assert main(["drive", CONFIGS["sim"], "--forward", "0"]) == 2
     assert main(["drive", CONFIGS["sim"], "--turn", "30", "--speed", "-5"]) == 2
     err = capsys.readouterr().err
-    assert "--forward: 0.0 is not a move" in err and "--speed: -5.0 must be a positive" in err
+    assert "--forward: 0.0 is not a move" in err and "argument --speed: '-5' is out of range: expected a number > 0" in err
 
 
 def test_drive_mixed_real_base_over_tcp_in_real_time(capsys: pytest.CaptureFixture[str]) -> None:
