@@ -88,6 +88,7 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
         return (robot.clock.now() - sim_t0[0]) / wall if wall > 0 else None
 
     line = StatusLine(status_stream, factor, enabled=status)
+    line.attach_log()
     exit_code, reason = 0, "duration"
     observers: list[Any] = [metrics, line]
     stops = None
@@ -119,16 +120,14 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
         except SafetyStop as exc:
             _stop_once(loop, robot, exc)
             reason, exit_code = exc.reason.value, 3
-            log.error("%s", exc)
-            print(f"safety stop: {exc}", file=status_stream)
+            _say(f"safety stop: {exc}", status_stream, line)
         except KeyboardInterrupt as exc:
             _stop_once(loop, robot, exc)
             reason = "interrupted"
         except RobotError as exc:
             _stop_once(loop, robot, exc)
             reason, exit_code = f"error: {exc}", 2
-            log.error("%s", exc)
-            print(f"error: {exc}", file=status_stream)
+            _say(f"error: {exc}", status_stream, line)
         except Exception as exc:
             _stop_once(loop, robot, exc)
             reason, exit_code = f"error: {type(exc).__name__}: {exc}", 2
@@ -144,6 +143,7 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
             line.close()
     if reason == "interrupted":
         exit_code = 130
+        line.clear()
         print(f"interrupted ({intr.signal_name or 'SIGINT'}): the base was stopped", file=status_stream)
     metrics.finish(reason)
     wall = time.monotonic() - wall0
@@ -177,6 +177,14 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
     if summary_json:
         Path(summary_json).write_text(json.dumps(summary, indent=2) + "\n")
     return exit_code, summary
+
+
+def _say(text: str, stream: TextIO, line: StatusLine) -> None:
+    """One message, once: printed on `stream`, and logged only where the log does not already reach that stream."""
+    line.clear()
+    print(text, file=stream)
+    if not any(getattr(h, "stream", None) is stream for h in logging.getLogger().handlers):
+        log.error("%s", text)
 
 
 def _stop_once(loop, robot: Robot, exc: BaseException) -> None:

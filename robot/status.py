@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from typing import Callable, TextIO
@@ -57,7 +58,32 @@ class StatusLine:
         return " | ".join(parts)
 
     def close(self) -> None:
+        self.detach_log()
         if self._shown:
             self.stream.write("\n")
             self.stream.flush()
             self._shown = False
+
+    def clear(self) -> None:
+        """Blank the live line, so a log line or message printed next starts at column 0 on its own line."""
+        if self._shown:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+            self._shown = False  # redrawn at the next tick
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        """As a logging filter on a handler writing to this stream: clear the line before the record."""
+        self.clear()
+        return True
+
+    def attach_log(self) -> None:
+        """Clear the line before every log record that goes to the same stream (log lines ran into it)."""
+        self._handlers = [h for h in logging.getLogger().handlers
+                          if getattr(h, "stream", None) is self.stream]
+        for h in self._handlers:
+            h.addFilter(self)
+
+    def detach_log(self) -> None:
+        for h in getattr(self, "_handlers", []):
+            h.removeFilter(self)
+        self._handlers = []

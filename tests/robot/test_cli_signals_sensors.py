@@ -107,3 +107,37 @@ def test_drive_refuses_without_the_declared_rangers_unless_told(silent_board: st
     assert "refusing to move" in err and "base.ranges[0]" in err and "--no-sensors" in err
     assert err.count("refusing to move") == 1
     assert main([*base, "--no-sensors"]) == 0, capsys.readouterr().err
+
+
+def test_a_log_line_does_not_run_into_the_live_status_line() -> None:
+    import io
+    import logging
+
+    from behaviours.types import Command
+    from drivers.types import BaseState
+    from robot.loop import TickRecord
+    from robot.status import StatusLine
+    from vision.types import Percept
+
+    buf = io.StringIO()
+    handler = logging.StreamHandler(buf)
+    root = logging.getLogger()
+    root.addHandler(handler)
+    line = StatusLine(buf, hz=1e9, enabled=True)
+    line.attach_log()
+    try:
+        line(TickRecord(0.0, "search", Percept(0.0, 0, (), 1), BaseState(0.0), Command(), 0.001, False))
+        logging.getLogger("robot.test").warning("a warning mid-run")
+    finally:
+        line.close()
+        root.removeHandler(handler)
+    text = buf.getvalue()
+    assert "\r\x1b[Ka warning mid-run\n" in text, repr(text)
+
+
+def test_a_run_error_is_said_once(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["run", PIONEER, "--no-status", "--set", "base.port=/dev/no-such-tty", "--set", "camera.fake=true",
+                 "--set", "pantilt.fake=true"])
+    err = capsys.readouterr().err
+    said = [ln for ln in err.splitlines() if "/dev/no-such-tty" in ln]
+    assert code == 2 and len(said) == 1 and said[0].startswith("error: "), err
