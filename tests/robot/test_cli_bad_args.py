@@ -150,3 +150,31 @@ def test_a_real_process_with_a_bad_number_prints_one_usage_error() -> None:
                          text=True, cwd=ROOT, timeout=60)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.strip().splitlines()[-1] == "robot run: error: argument --duration: 'nan': expected a finite number"
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.integers(-500, 6000), y=st.integers(-500, 6000), w=st.integers(1, 6000), h=st.integers(1, 6000))
+def test_an_init_box_is_refused_when_mostly_outside_else_clipped_inside(x: int, y: int, w: int, h: int) -> None:
+    """Property: `--init` never starts on a box reaching outside the image, nor on one mostly outside it."""
+    from drivers.errors import ConfigError
+    from robot.track import fit_box
+    from vision.types import Rect
+
+    box = Rect(x, y, w, h)
+    try:
+        got = fit_box(box, 320, 240)
+    except ConfigError as exc:
+        assert "outside the 320x240 first frame" in str(exc)
+        assert 2 * box.clip(320, 240).area < box.area
+        return
+    assert 0 <= got.x and 0 <= got.y and got.x + got.w <= 320 and got.y + got.h <= 240
+    assert 2 * got.area >= box.area
+
+
+def test_init_100_100_5000_5000_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    from robot.track import fit_box
+    from vision.types import Rect
+    from drivers.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="more than half of the box lies outside"):
+        fit_box(Rect(100, 100, 5000, 5000), 320, 240)
