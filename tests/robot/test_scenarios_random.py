@@ -114,4 +114,4 @@ def test_short_random_run_prints_the_table_and_json_and_replays_a_world(tmp_path
 
 def test_bad_count_is_a_clear_error(capsys) -> None:
     assert main(["scenarios", "--random", "0"]) == 2
-    assert "--random: 0" in capsys.readouterr().err
+    assert "argument --random: '0' is out of range: expected an integer >= 1" in capsys.readouterr().err
