@@ -72,6 +72,8 @@ class RcScale:
     def nearest_pulse(self, want: float) -> int:
         """The pulse whose value is nearest `want` (-high..high); 0 gives trim, and a non-zero `want` that
         rounds to nothing still gives trim: the caller carries the remainder."""
+        if not math.isfinite(want):
+            return self.trim  # min/max would pass NaN through as full output: a pulse nobody decided is trim
         want = max(-self.high, min(self.high, want))
         if want == 0:
             return self.trim

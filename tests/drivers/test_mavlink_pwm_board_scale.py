@@ -108,3 +108,10 @@ def test_at_the_corner_the_output_stays_close_under_the_limits() -> None:
     for _ in range(20):
         v, w = mixer.scale.speeds(*mixer.channels(0.5, -2.0), 0.4)
         assert 0.95 * 0.5 <= abs(v) <= 0.5 and 0.95 * 2.0 <= abs(w) <= 2.0
+
+
+@pytest.mark.parametrize("want", [float("nan"), float("inf"), float("-inf")])
+def test_a_non_finite_value_is_trim_not_full_output(want: float) -> None:
+    s = scale()
+    assert s.throttle.nearest_pulse(want) == s.throttle.trim
+    assert s.steering.nearest_pulse(want) == s.steering.trim
