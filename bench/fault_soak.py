@@ -348,6 +348,10 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
     reports = Reports(robot.clock)
     root = logging.getLogger()
     root.addHandler(reports)
+    root_level = root.level
+    if root.getEffectiveLevel() > logging.WARNING:
+        # The monitor hears faults through WARNING records: a quieter console must not filter them out first.
+        root.setLevel(logging.WARNING)
     wall0 = time.monotonic()
     monitor = injector = None
     faults = plan_faults(seed, duration, kinds, first, gap, tail)
@@ -427,6 +431,7 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
         if watchdog is not None:
             watchdog.stop()
         root.removeHandler(reports)
+        root.setLevel(root_level)
         try:
             robot.stop_motion()
         finally:
@@ -536,6 +541,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="end each platform's run after S wall seconds (the figures say how far it got)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.ERROR, format="%(levelname)s %(name)s: %(message)s")
+    for handler in logging.getLogger().handlers:
+        handler.setLevel(logging.ERROR)  # the console shows errors only; soak() lets the warnings reach its monitor
     kinds = tuple(k for k in args.kinds.split(",") if k)
     unknown = set(kinds) - set(KINDS)
     if unknown:

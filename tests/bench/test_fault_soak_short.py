@@ -87,3 +87,21 @@ def test_the_robot_follows_again_after_every_fault(platform: str) -> None:
 def test_a_fault_window_is_its_start_plus_its_duration() -> None:
     f = Fault("camera", 10.0, 2.5)
     assert f.end == 12.5
+
+
+def test_a_quiet_console_does_not_hide_faults_from_the_monitor() -> None:
+    """The bench's own command line logs errors only; the garbage warnings must still reach the monitor."""
+    import logging
+
+    root = logging.getLogger()
+    before = root.level
+    root.setLevel(logging.ERROR)
+    try:
+        r = soak("configs/kobuki.yaml", seed=3, kinds=("garbage",), duration=20.0, first=3.0, gap=(4.0, 6.0),
+                 tail=4.0)
+        level_after = root.level
+    finally:
+        root.setLevel(before)
+    assert r["faults_injected"] >= 1
+    assert r["faults_reported"] == r["faults_injected"], r["unreported"]
+    assert level_after == logging.ERROR  # soak() put the caller's level back
