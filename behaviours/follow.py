@@ -21,7 +21,7 @@ from behaviours.pid import Pid
 from behaviours.shaping import Shaper
 from behaviours.target_track import TargetTrack, TrackPoint
 from behaviours.types import Behaviour, Command
-from drivers.types import BaseState, DriveLimits, PanTiltLimits, PanTiltState
+from core.types import BaseState, DriveLimits, PanTiltLimits, PanTiltState
 from vision.types import Percept, TargetEstimate
 
 log = logging.getLogger(__name__)

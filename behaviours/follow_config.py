@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from behaviours.pid import PidGains
-from drivers.schema import spec
+from core.schema import spec
 
 
 @dataclass

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from drivers.schema import spec
+from core.schema import spec
 
 
 @dataclass

@@ -5,7 +5,7 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass
 
-from drivers.types import BaseState, PanTiltState
+from core.types import BaseState, PanTiltState
 from vision.types import Percept
 
 

@@ -23,7 +23,7 @@ from typing import Sequence
 
 def evaluate(config: str, overrides: Sequence[str] = (), worlds: int = 40, seed: int = 1) -> tuple[int, int, int]:
     """(frames with the target found, frames with the target visible, blobs elsewhere)."""
-    from drivers.types import Intrinsics
+    from core.types import Intrinsics
     from fakes.kinematics import CameraHead
     from fakes.render import Renderer
     from fakes.world import World

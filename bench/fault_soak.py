@@ -57,7 +57,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from drivers.errors import SafetyStop  # noqa: E402
+from core.errors import SafetyStop  # noqa: E402
 
 log = logging.getLogger("fault_soak")
 

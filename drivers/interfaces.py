@@ -26,8 +26,8 @@ import math
 from typing import Any, Callable, Protocol, runtime_checkable
 
 from drivers import safety_net
-from drivers.errors import DeviceClosed
-from drivers.types import BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
+from core.errors import DeviceClosed
+from core.types import BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
 
 log = logging.getLogger(__name__)
 

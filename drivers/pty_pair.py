@@ -21,7 +21,7 @@ import termios
 import time
 import tty
 
-from drivers.errors import DeviceTimeout, PortError
+from core.errors import DeviceTimeout, PortError
 from drivers.transport import Port, open_port
 
 

@@ -40,8 +40,8 @@ import logging
 import threading
 from typing import Any, Callable, Hashable, Protocol
 
-from drivers.clock import Clock
-from drivers.errors import DeviceFailed
+from core.clock import Clock
+from core.errors import DeviceFailed
 from drivers.transport import Port
 
 log = logging.getLogger(__name__)

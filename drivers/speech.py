@@ -13,7 +13,7 @@ import shutil
 import subprocess
 
 from drivers.interfaces import Speaker
-from drivers.types import DeviceInfo
+from core.types import DeviceInfo
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +56,7 @@ class EspeakSpeaker(Speaker):
 
     def _open(self) -> None:
         if self.exe is None:
-            from drivers.errors import DeviceError
+            from core.errors import DeviceError
             raise DeviceError(f"{self.name}: espeak-ng is not installed (apt-get install espeak-ng), "
                               "or set speaker.type: log")
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import serial
 
-from drivers.errors import PortError
+from core.errors import PortError
 
 log = logging.getLogger(__name__)
 WIRE = 5  # below DEBUG: byte traces

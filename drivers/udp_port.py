@@ -18,7 +18,7 @@ import socket
 from typing import Any
 from urllib.parse import urlsplit
 
-from drivers.errors import PortError
+from core.errors import PortError
 
 log = logging.getLogger(__name__)
 WIRE = 5  # below DEBUG: byte traces

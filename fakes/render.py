@@ -5,7 +5,7 @@ plus a handful of analytic shapes, so one vectorised pass over precomputed
 pixel rays draws the room, and each object is intersected only inside its
 projected bounding box. A 320 x 240 frame takes a few milliseconds
 (docs/readme/worlds.md lists measured figures). The pinhole model is
-`drivers.types.Intrinsics.from_fov` (principal point at (W-1)/2, (H-1)/2),
+`core.types.Intrinsics.from_fov` (principal point at (W-1)/2, (H-1)/2),
 the same one vision uses, so a target's projected centre here is where
 vision should find it.
 
@@ -23,7 +23,7 @@ from typing import Callable, Sequence
 import cv2
 import numpy as np
 
-from drivers.types import Intrinsics
+from core.types import Intrinsics
 from fakes import shapes
 from fakes.kinematics import wrap_angle
 from fakes.world import CameraPose, SimTarget, World, _box_lohi, _panel_ends

@@ -21,7 +21,7 @@ import socket
 import threading
 from typing import Callable, Protocol
 
-from drivers.clock import Clock, RealClock
+from core.clock import Clock, RealClock
 from drivers.pty_pair import PtyPair
 
 log = logging.getLogger(__name__)

@@ -20,10 +20,10 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from drivers.clock import Clock, SimClock
-from drivers.errors import DeviceError
+from core.clock import Clock, SimClock
+from core.errors import DeviceError
 from drivers.interfaces import DriveBase, FrameSource, PanTilt
-from drivers.types import (BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState,
+from core.types import (BaseState, DeviceInfo, DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState,
                            Pose2D, RangeReading)
 from fakes.kinematics import wrap_angle
 from fakes.render import Renderer, Scene

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.schema import apply_overrides, load, read_yaml, spec
 
 log = logging.getLogger(__name__)
 

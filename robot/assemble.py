@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from drivers.clock import Clock, RealClock, SimClock
-from drivers.errors import ConfigError, RobotError
+from core.clock import Clock, RealClock, SimClock
+from core.errors import ConfigError, RobotError
 from drivers.interfaces import Device, DriveBase, FrameSource, PanTilt
 from drivers.pty_pair import PtyPair
-from drivers.types import DriveLimits, Intrinsics, PanTiltLimits
+from core.types import DriveLimits, Intrinsics, PanTiltLimits
 from robot.config import RobotConfig
 from robot.loop import Loop, LoopLimits
 from robot.sim import SimRunner, WallClock
@@ -197,9 +197,6 @@ def build_perception(cfg: RobotConfig, intrinsics: Intrinsics) -> Any:
     if p.type == "tracking":
         from vision.pipeline import Pipeline
         return Pipeline(p, intrinsics)
-    if p.type == "colour-threshold":
-        from vision.simple_colour import ColourThreshold
-        return ColourThreshold(p, intrinsics)
     raise ConfigError(f"perception.type: {p.type!r} has no builder")
 
 
@@ -209,9 +206,6 @@ def build_behaviour(cfg: RobotConfig, head_limits: PanTiltLimits | None = None,
     if b.type == "follow":
         from behaviours.follow import FollowBehaviour
         return FollowBehaviour(b, cfg.loop.rate, head_limits, drive_limits)
-    if b.type == "simple-follow":
-        from behaviours.simple_follow import SimpleFollow
-        return SimpleFollow(b)
     raise ConfigError(f"behaviour.type: {b.type!r} has no builder")
 
 

@@ -22,8 +22,8 @@ from typing import Any, TextIO
 
 import yaml
 
-from drivers.schema import dump
-from drivers.types import BaseState
+from core.schema import dump
+from core.types import BaseState
 from robot.assemble import Robot, build_robot
 from robot.config import load_config
 from robot.drive import bumper_name

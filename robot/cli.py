@@ -18,7 +18,7 @@ import sys
 import threading
 from typing import Sequence
 
-from drivers.errors import ConfigError, RobotError
+from core.errors import ConfigError, RobotError
 from robot.cli_args import bound_numbers, check_outputs
 
 log = logging.getLogger("robot")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 
 
 @dataclass(frozen=True)

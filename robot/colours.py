@@ -7,7 +7,7 @@ import sys
 
 import cv2
 
-from drivers.errors import ConfigError, RobotError
+from core.errors import ConfigError, RobotError
 
 
 def colours(args: argparse.Namespace) -> int:

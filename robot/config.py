@@ -14,16 +14,14 @@ from pathlib import Path
 from typing import Literal, Union
 
 from behaviours.follow_config import FollowConfig
-from behaviours.simple_follow import SimpleFollowConfig
 from drivers.camera.config import OpenCVCameraConfig, RealSenseConfig
 from drivers.kobuki.config import KobukiConfig
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.p2os.config import P2OSConfig
 from drivers.visca.config import ViscaConfig
-from drivers.errors import ConfigError
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.errors import ConfigError
+from core.schema import apply_overrides, load, read_yaml, spec
 from vision.config import PerceptionConfig
-from vision.simple_colour import ColourThresholdConfig
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = "configs/sim.yaml"
@@ -134,8 +132,6 @@ class SummaryConfig:
 BaseSection = Union[SimBaseConfig, P2OSConfig, KobukiConfig, MavlinkPwmConfig]
 CameraSection = Union[SimCameraConfig, OpenCVCameraConfig, RealSenseConfig]
 PanTiltSection = Union[NoPanTiltConfig, SimPanTiltConfig, ViscaConfig]
-PerceptionSection = Union[PerceptionConfig, ColourThresholdConfig]
-BehaviourSection = Union[FollowConfig, SimpleFollowConfig]
 
 
 @dataclass
@@ -148,9 +144,9 @@ class RobotConfig:
     camera: CameraSection = field(default_factory=lambda: SimCameraConfig("sim"))
     camera_mount: CameraMount = field(default_factory=CameraMount)
     pantilt: PanTiltSection = field(default_factory=lambda: NoPanTiltConfig("none"))
-    # An empty or partial config gets the real pipeline and follower (what configs/*.yaml use), not the toys.
-    perception: PerceptionSection = field(default_factory=PerceptionConfig)
-    behaviour: BehaviourSection = field(default_factory=FollowConfig)
+    # An empty or partial config gets the tracking pipeline and the follow behaviour, what configs/*.yaml use.
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    behaviour: FollowConfig = field(default_factory=FollowConfig)
     speaker: SpeakerConfig = field(default_factory=SpeakerConfig)
     loop: LoopConfig = field(default_factory=LoopConfig)
     sim: SimConfig = field(default_factory=SimConfig)

@@ -1,6 +1,6 @@
 """`python -m robot.docs`: the README's configuration and world-file references, generated from the schemas.
 
-The tables are printed from `drivers.schema.describe`, so the README cannot
+The tables are printed from `core.schema.describe`, so the README cannot
 disagree with the loader about a key, its type, default, unit or bounds:
 tests/test_readme.py regenerates them and compares them with the text
 between the README's markers. After changing a config class, refresh the
@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from drivers.schema import FieldDoc, describe
+from core.schema import FieldDoc, describe
 
 CONFIG_MARKERS = ("<!-- config-reference:start -->", "<!-- config-reference:end -->")
 WORLD_MARKERS = ("<!-- world-reference:start -->", "<!-- world-reference:end -->")

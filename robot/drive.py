@@ -26,8 +26,8 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any, TextIO
 
-from drivers.errors import ConfigError, RobotError
-from drivers.types import BaseState, Pose2D
+from core.errors import ConfigError, RobotError
+from core.types import BaseState, Pose2D
 from robot.assemble import Robot, build_robot
 from robot.config import load_config
 from robot.sensors import declared_sensors, silent_sensors

@@ -8,7 +8,7 @@ import importlib
 import signal
 import threading
 
-from drivers.errors import RobotError
+from core.errors import RobotError
 
 
 def serve(args: argparse.Namespace) -> int:

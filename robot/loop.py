@@ -35,9 +35,9 @@ from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 from behaviours.types import Behaviour, Command, STOP
-from drivers.errors import SafetyStop, StopReason
+from core.errors import SafetyStop, StopReason
 from drivers.interfaces import DriveBase, FrameSource, PanTilt, Speaker
-from drivers.types import BaseState, Frame
+from core.types import BaseState, Frame
 from vision.types import Percept
 
 log = logging.getLogger(__name__)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
-from drivers.errors import RobotError
+from core.errors import RobotError
 
 
 @dataclass

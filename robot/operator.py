@@ -50,7 +50,7 @@ def _need(module: str, flag: str, extra: str) -> None:
     """A missing optional library is a user-fixable error, named with the extra that brings it."""
     import importlib.util
 
-    from drivers.errors import ConfigError
+    from core.errors import ConfigError
 
     if importlib.util.find_spec(module) is None:
         raise ConfigError(f"{flag} needs the `{extra}` extra ({module} is not installed): "

@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from drivers.errors import ConfigError, RobotError
+from core.errors import ConfigError, RobotError
 from robot.mcap_read import read_recording
 from robot.tickdata import followed
 

@@ -108,7 +108,7 @@ class Recorder:
         try:
             self._file = open(self.path, "wb")
         except OSError as exc:
-            from drivers.errors import ConfigError
+            from core.errors import ConfigError
             raise ConfigError(f"--record {path}: cannot write the recording ({exc.strerror})") from exc
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="robot-follow")
@@ -389,7 +389,7 @@ def _yaml(data: dict) -> str:
 
 def open_recorder(path: str, robot: Any, loop: Any, image_format: str = "png") -> Recorder:
     """A recorder for this robot and loop: wraps the head, hooks the log, picks the queue policy."""
-    from drivers.schema import dump
+    from core.schema import dump
 
     data = dump(robot.config)
     data.pop("source", None)

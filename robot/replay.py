@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, TextIO
 
-from drivers.errors import ConfigError, RobotError
-from drivers.types import DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
+from core.errors import ConfigError, RobotError
+from core.types import DriveLimits, Frame, Intrinsics, PanTiltLimits, PanTiltState
 from robot.mcap_read import decode_depth, decode_image, read_recording
 from robot.tickdata import base_from_dict, command_to_dict, head_from_dict
 

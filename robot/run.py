@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from drivers.errors import ConfigError, RobotError, SafetyStop, StopReason
+from core.errors import ConfigError, RobotError, SafetyStop, StopReason
 from robot.assemble import Robot, build_robot
 from robot.config import RobotConfig
 from robot.loop import StallWatchdog

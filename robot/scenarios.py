@@ -29,7 +29,7 @@ from typing import Any, Sequence
 
 import yaml
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 
 # the figures collected from each run summary: (JSON key path, which end is worst)
 METRICS: tuple[tuple[str, str], ...] = (

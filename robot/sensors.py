@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from drivers.types import BaseState
+from core.types import BaseState
 
 _TOL = 1e-3  # m / rad: a reading matches a declared mount at the same place and angle
 

@@ -27,7 +27,7 @@ import math
 import time
 from typing import Any, Callable
 
-from drivers.clock import Clock
+from core.clock import Clock
 from drivers.interfaces import Pollable
 from drivers.pty_pair import PtyPair
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import cv2
 
-from drivers.errors import ConfigError, RobotError
+from core.errors import ConfigError, RobotError
 
 
 def snapshot(config: str | None, overrides: list[str], out: str, timeout: float = 5.0,

@@ -8,16 +8,13 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
-from drivers.errors import RobotError
+from core.errors import RobotError
 from robot.config import load_config
 
 
 def _machine(cfg) -> tuple[list[str], list[dict], str]:
-    if cfg.behaviour.type == "follow":
-        from behaviours.follow import STATES, TRANSITIONS
-        return STATES, TRANSITIONS, "search"
-    from behaviours.simple_follow import SIMPLE_STATES
-    return SIMPLE_STATES, [], "search"
+    from behaviours.follow import STATES, TRANSITIONS
+    return STATES, TRANSITIONS, "search"
 
 
 def as_text(states: list[str], transitions: list[dict], initial: str) -> str:

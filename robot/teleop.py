@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, TextIO
 
-from drivers.types import BaseState
+from core.types import BaseState
 
 # ANSI/VT100 cursor keys, in normal ("ESC [ A") and application ("ESC O A") mode
 KEYS = {b"\x1b[A": "up", b"\x1b[B": "down", b"\x1b[C": "right", b"\x1b[D": "left",

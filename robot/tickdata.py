@@ -13,7 +13,7 @@ import math
 from typing import Any, Mapping
 
 from behaviours.types import Command
-from drivers.types import BaseState, PanTiltState, Pose2D, RangeReading
+from core.types import BaseState, PanTiltState, Pose2D, RangeReading
 from vision.types import Percept
 
 

@@ -30,9 +30,9 @@ from typing import TYPE_CHECKING, Iterator, TextIO
 import cv2
 import numpy as np
 
-from drivers.errors import ConfigError
-from drivers.schema import apply_overrides, load, read_yaml
-from drivers.types import Intrinsics
+from core.errors import ConfigError
+from core.schema import apply_overrides, load, read_yaml
+from core.types import Intrinsics
 from vision.config import PerceptionConfig
 from vision.types import Percept, Rect
 
@@ -46,7 +46,7 @@ IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pg
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The `track` subcommand's own options (the lead's CLI adds --set/--log-level/--log-file)."""
+    """The `track` subcommand's own options (robot/cli.py adds --set/--log-level/--log-file)."""
     parser.add_argument("source", help="video file, folder of numbered images, or camera index (0, 1, ...)")
     parser.add_argument("--out", default="-", metavar="FILE", help="CSV to write (default: standard output)")
     parser.add_argument("--init", default=None, metavar="X,Y,W,H",

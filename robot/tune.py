@@ -100,28 +100,23 @@ def analyse_config(cfg: RobotConfig) -> list[LoopReport]:
     D = _delay(dt, d)
     reports = []
     has_head = cfg.pantilt.type != "none"
-    max_w = getattr(b, "max_w", 1.0)
-    ang_acc = min(getattr(b, "max_angular_accel", math.inf), getattr(cfg.base, "max_angular_accel", math.inf))
-    max_v = getattr(b, "max_v", 0.3)
-    acc = min(getattr(b, "max_accel", math.inf), getattr(cfg.base, "max_accel", math.inf))
+    max_w, max_v = b.max_w, b.max_v
+    ang_acc = min(b.max_angular_accel, getattr(cfg.base, "max_angular_accel", math.inf))
+    acc = min(b.max_accel, getattr(cfg.base, "max_accel", math.inf))
     tau_w = max_w / ang_acc if math.isfinite(ang_acc) else 0.0
     tau_v = max_v / acc if math.isfinite(acc) else 0.0
-    if b.type == "follow":
-        if has_head:
-            # one tick more: the command still has to cross the head's serial link and the head to move
-            dh = d + 1
-            head = _tf([1.0], [1.0, -1.0], dt) * _delay(dt, dh)
-            reports.append(analyse("camera pan", per_tick_pid(b.pan, dt) * head, dt, dh))
-            if b.track_tilt:
-                reports.append(analyse("camera tilt", per_tick_pid(b.tilt, dt) * head, dt, dh))
-            reports.append(analyse("base turn (head return)", _tf([b.head_return_gain], [1.0], dt)
-                                   * lagged_integrator(tau_w, dt), dt, 0))
-        else:
-            reports.append(analyse("base turn", continuous_pid(b.turn, dt) * lagged_integrator(tau_w, dt) * D, dt, d))
-        reports.append(analyse("distance", continuous_pid(b.distance_pid, dt) * lagged_integrator(tau_v, dt) * D, dt, d))
-    else:  # simple-follow: proportional only
-        reports.append(analyse("base turn", _tf([b.k_turn], [1.0], dt) * lagged_integrator(tau_w, dt) * D, dt, d))
-        reports.append(analyse("distance", _tf([b.k_distance], [1.0], dt) * lagged_integrator(tau_v, dt) * D, dt, d))
+    if has_head:
+        # one tick more: the command still has to cross the head's serial link and the head to move
+        dh = d + 1
+        head = _tf([1.0], [1.0, -1.0], dt) * _delay(dt, dh)
+        reports.append(analyse("camera pan", per_tick_pid(b.pan, dt) * head, dt, dh))
+        if b.track_tilt:
+            reports.append(analyse("camera tilt", per_tick_pid(b.tilt, dt) * head, dt, dh))
+        reports.append(analyse("base turn (head return)", _tf([b.head_return_gain], [1.0], dt)
+                               * lagged_integrator(tau_w, dt), dt, 0))
+    else:
+        reports.append(analyse("base turn", continuous_pid(b.turn, dt) * lagged_integrator(tau_w, dt) * D, dt, d))
+    reports.append(analyse("distance", continuous_pid(b.distance_pid, dt) * lagged_integrator(tau_v, dt) * D, dt, d))
     return reports
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from drivers.schema import describe
+from core.schema import describe
 from fakes.world_file import WorldSpec
 from robot import docs
 from robot.cli import build_parser, main
@@ -104,7 +104,7 @@ def test_describe_keeps_its_classic_rows_and_adds_union_members_and_list_items()
     assert "loop.rate" in paths and "camera_mount.height" in paths
     assert "base[type=p2os].port" in paths and "base[type=kobuki].port" in paths
     assert "base[type=mavlink-pwm].ranges[].id" in paths
-    assert "perception[type=tracking].distance[type=table].areas" in paths
+    assert "perception.distance[type=table].areas" in paths
     detailed = {r.path: r for r in describe(RobotConfig, detail=True)}
     assert detailed["loop.rate"][:4] == next(r for r in classic if r[0] == "loop.rate")
     assert detailed["loop.rate"].unit == "Hz" and detailed["loop.rate"].bounds == "> 0.0, <= 500.0"

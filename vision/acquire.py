@@ -1,4 +1,4 @@
-"""The target detector the trackers use: vision-detection's colour blobs, filtered by the target definition.
+"""The target detector the trackers use: the colour blobs of `vision.blobs`, filtered by the target definition.
 
 `vision.blobs.ColourBlobDetector` does the segmentation in a whole frame or
 a search window, keeping its scratch buffers between frames; this adds the
@@ -54,7 +54,7 @@ def shape_ok(shape: str, det: Detection) -> bool:
 class TargetDetector:
     """Blobs of the target's colour classes that pass its size and shape tests, largest first.
 
-    Segmentation (colour spaces, hue wrap, filters) is vision-detection's
+    Segmentation (colour spaces, hue wrap, filters) is
     `ColourBlobDetector.masks`; the blobs are read straight off
     connectedComponentsWithStats (its centroids are the blob's first
     moments), which is all the trackers need and about half the cost of a

@@ -20,6 +20,7 @@ from typing import Literal, Sequence
 import cv2
 import numpy as np
 
+from core.schema import field_meta
 from vision.colour import ColourClassConfig, ColourSegmenter, _Scratch
 from vision.filters import FilterConfig, Filters
 from vision.types import Detection, Rect
@@ -27,24 +28,18 @@ from vision.types import Detection, Rect
 log = logging.getLogger(__name__)
 
 
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
-
-
 @dataclass
 class BlobFilterConfig:
     """Which connected components count as blobs. 0 on a max_* key means no limit."""
 
-    min_area: float = field(default=20.0, metadata=_meta("smallest blob kept", "px^2", ge=1))
-    max_area: float = field(default=0.0, metadata=_meta("largest blob kept (0 = no limit)", "px^2", ge=0))
-    min_aspect: float = field(default=0.0, metadata=_meta("smallest box width / height kept", "", ge=0))
-    max_aspect: float = field(default=0.0, metadata=_meta("largest box width / height kept (0 = no limit)", "", ge=0))
-    min_circularity: float = field(default=0.0, metadata=_meta("smallest 4 pi A / P^2 kept (disc 0.93-0.99, square 0.79)", "", ge=0, le=1))
-    min_fill: float = field(default=0.0, metadata=_meta("smallest area / box area kept", "", ge=0, le=1))
-    max_blobs: int = field(default=16, metadata=_meta("at most this many blobs per mask, largest first", "", ge=1, le=1000))
-    connectivity: Literal[4, 8] = field(default=8, metadata=_meta("pixel neighbourhood: 4 or 8"))
+    min_area: float = field(default=20.0, metadata=field_meta("smallest blob kept", "px^2", ge=1))
+    max_area: float = field(default=0.0, metadata=field_meta("largest blob kept (0 = no limit)", "px^2", ge=0))
+    min_aspect: float = field(default=0.0, metadata=field_meta("smallest box width / height kept", "", ge=0))
+    max_aspect: float = field(default=0.0, metadata=field_meta("largest box width / height kept (0 = no limit)", "", ge=0))
+    min_circularity: float = field(default=0.0, metadata=field_meta("smallest 4 pi A / P^2 kept (disc 0.93-0.99, square 0.79)", "", ge=0, le=1))
+    min_fill: float = field(default=0.0, metadata=field_meta("smallest area / box area kept", "", ge=0, le=1))
+    max_blobs: int = field(default=16, metadata=field_meta("at most this many blobs per mask, largest first", "", ge=1, le=1000))
+    connectivity: Literal[4, 8] = field(default=8, metadata=field_meta("pixel neighbourhood: 4 or 8"))
 
     def __post_init__(self) -> None:
         if self.max_area and self.max_area < self.min_area:

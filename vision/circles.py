@@ -21,6 +21,7 @@ from typing import Literal, Sequence
 import cv2
 import numpy as np
 
+from core.schema import field_meta
 from vision.blobs import BlobFilterConfig, ColourBlobDetector, find_blobs
 from vision.colour import ColourClassConfig
 from vision.filters import FilterConfig
@@ -29,22 +30,16 @@ from vision.types import Detection, Rect
 log = logging.getLogger(__name__)
 
 
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
-
-
 @dataclass
 class CircleConfig:
     """Which round blobs count as circles."""
 
-    method: Literal["contour", "hough"] = field(default="contour", metadata=_meta("contour (fast) or hough (finds part-hidden circles)"))
-    min_radius: float = field(default=4.0, metadata=_meta("smallest circle radius", "px", ge=1))
-    max_radius: float = field(default=0.0, metadata=_meta("largest circle radius (0 = no limit)", "px", ge=0))
-    min_roundness: float = field(default=0.75, metadata=_meta("contour: blob area / enclosing circle area", "", ge=0, le=1))
-    hough_votes: float = field(default=0.3, metadata=_meta("hough: accumulator threshold as a share of pi x min_radius (lower finds more)", "", gt=0, le=2))
-    max_circles: int = field(default=8, metadata=_meta("at most this many circles per mask, largest first", "", ge=1, le=100))
+    method: Literal["contour", "hough"] = field(default="contour", metadata=field_meta("contour (fast) or hough (finds part-hidden circles)"))
+    min_radius: float = field(default=4.0, metadata=field_meta("smallest circle radius", "px", ge=1))
+    max_radius: float = field(default=0.0, metadata=field_meta("largest circle radius (0 = no limit)", "px", ge=0))
+    min_roundness: float = field(default=0.75, metadata=field_meta("contour: blob area / enclosing circle area", "", ge=0, le=1))
+    hough_votes: float = field(default=0.3, metadata=field_meta("hough: accumulator threshold as a share of pi x min_radius (lower finds more)", "", gt=0, le=2))
+    max_circles: int = field(default=8, metadata=field_meta("at most this many circles per mask, largest first", "", ge=1, le=100))
 
     def __post_init__(self) -> None:
         if self.max_radius and self.max_radius < self.min_radius:

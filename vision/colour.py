@@ -32,6 +32,7 @@ from typing import Literal, Sequence
 import cv2
 import numpy as np
 
+from core.schema import field_meta
 from vision.types import Rect
 
 log = logging.getLogger(__name__)
@@ -49,12 +50,6 @@ def channel_max(space: str, channel: int) -> int:
     return HUE_PERIOD - 1 if (space == "hsv" and channel == 0) else 255
 
 
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
-
-
 @dataclass
 class ColourClassConfig:
     """One target colour: `centre` and the tolerances `lower` (below) and `upper` (above) per channel.
@@ -65,14 +60,14 @@ class ColourClassConfig:
     modulo 180).
     """
 
-    name: str = field(metadata=_meta("label given to this colour's blobs"))
-    space: ColourSpace = field(default="lab", metadata=_meta("rgb, lab, yuv (U,V only) or hsv; OpenCV 8-bit units"))
+    name: str = field(metadata=field_meta("label given to this colour's blobs"))
+    space: ColourSpace = field(default="lab", metadata=field_meta("rgb, lab, yuv (U,V only) or hsv; OpenCV 8-bit units"))
     centre: list[float] = field(default_factory=lambda: [128.0, 128.0, 128.0],
-                                metadata=_meta("centre per channel (3 numbers; 2 for yuv)"))
+                                metadata=field_meta("centre per channel (3 numbers; 2 for yuv)"))
     lower: list[float] = field(default_factory=lambda: [20.0, 20.0, 20.0],
-                               metadata=_meta("tolerance below the centre per channel, >= 0"))
+                               metadata=field_meta("tolerance below the centre per channel, >= 0"))
     upper: list[float] = field(default_factory=lambda: [20.0, 20.0, 20.0],
-                               metadata=_meta("tolerance above the centre per channel, >= 0"))
+                               metadata=field_meta("tolerance above the centre per channel, >= 0"))
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():

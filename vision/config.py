@@ -1,55 +1,29 @@
 """Perception configuration: what the target is and how it is tracked.
 
-Plain dataclasses whose field metadata uses the same keys as
-`drivers.schema.spec` (ge/gt/le/lt/doc/unit), so `robot/` validates a YAML
-`perception:` section with `drivers.schema.load(PerceptionConfig, data)`
-while vision/ itself never imports drivers/. Every class also checks its own
-cross-field rules in `__post_init__` (raising ValueError, which the schema
-loader reports under the section's path).
+Plain dataclasses whose fields are `core.schema.spec` fields (bounds, doc,
+unit), so `robot/` validates a YAML `perception:` section with
+`core.schema.load(PerceptionConfig, data)`; vision/ imports core/ only,
+never drivers/. Every class also checks its bounds and its own cross-field
+rules in `__post_init__` (raising ValueError, which the schema loader
+reports under the section's path).
 
-Colour classes, image filters and distance models are vision-detection's
-types (`vision.colour.ColourClassConfig`, `vision.filters.FilterConfig`,
+Colour classes, image filters and distance models are the detection modules'
+own types (`vision.colour.ColourClassConfig`, `vision.filters.FilterConfig`,
 `vision.distance.DistanceConfig`), so the block `robot colours` prints
 pastes straight under `perception.target.colours`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from dataclasses import dataclass
+from typing import Literal
 
+from core.schema import check_bounds, spec
 from vision.circles import CircleConfig
 from vision.colour import ColourClassConfig
 from vision.distance import DistanceConfig, SizeDistanceConfig
 from vision.filters import FilterConfig
 from vision.motion import MotionConfig
-
-
-def spec(default: Any = dataclasses.MISSING, *, default_factory: Any = dataclasses.MISSING,
-         ge: float | None = None, gt: float | None = None, le: float | None = None,
-         lt: float | None = None, doc: str = "", unit: str = "") -> Any:
-    """A dataclass field carrying bounds and docs in the metadata keys drivers.schema reads."""
-    meta = {"ge": ge, "gt": gt, "le": le, "lt": lt, "doc": doc, "unit": unit}
-    if default_factory is not dataclasses.MISSING:
-        return field(default_factory=default_factory, metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-def check_bounds(obj: Any) -> None:
-    """Enforce the ge/gt/le/lt metadata when a config is built in code (not via the YAML loader)."""
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if not isinstance(v, (int, float)) or isinstance(v, bool):
-            continue
-        m = f.metadata or {}
-        unit = f" {m['unit']}" if m.get("unit") else ""
-        for key, ok, words in (("ge", v >= (m.get("ge") or 0), "at least"),
-                               ("gt", v > (m.get("gt") or 0), "greater than"),
-                               ("le", v <= (m.get("le") or 0), "at most"),
-                               ("lt", v < (m.get("lt") or 0), "less than")):
-            if m.get(key) is not None and not ok:
-                raise ValueError(f"{f.name}: {v!r} is out of range, expected {words} {m[key]}{unit}")
 
 
 @dataclass(frozen=True)

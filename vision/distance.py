@@ -27,7 +27,9 @@ from typing import Literal, Sequence, Union
 
 import numpy as np
 
-from vision.types import CameraModel, Detection, Rect
+from core.schema import field_meta
+from core.types import Intrinsics
+from vision.types import Detection, Rect
 
 log = logging.getLogger(__name__)
 
@@ -36,20 +38,14 @@ SEED002_TABLE1_AREAS = [52198.0, 25162.0, 12365.0, 9682.0, 6788.0, 5053.0, 4223.
 SEED002_TABLE1_DISTANCES = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0]
 
 
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
-
-
 @dataclass
 class SizeDistanceConfig:
     """Known target size through the pinhole model."""
 
     type: Literal["size"] = "size"
-    size_m: float = field(default=0.165, metadata=_meta("real size of the measured dimension (seed 001: 165 mm circle)", "m", gt=0, le=100))
+    size_m: float = field(default=0.165, metadata=field_meta("real size of the measured dimension (seed 001: 165 mm circle)", "m", gt=0, le=100))
     measure: Literal["diameter", "width", "height", "area"] = field(
-        default="diameter", metadata=_meta("diameter = larger box side, width/height = box side, area = equivalent-disc diameter"))
+        default="diameter", metadata=field_meta("diameter = larger box side, width/height = box side, area = equivalent-disc diameter"))
 
 
 @dataclass
@@ -57,10 +53,10 @@ class TableDistanceConfig:
     """A fitted Z = a * A^b through measured (area px^2, distance m) points (default: seed 002 Table I)."""
 
     type: Literal["table"] = "table"
-    areas: list[float] = field(default_factory=lambda: list(SEED002_TABLE1_AREAS), metadata=_meta("blob areas measured", "px^2"))
-    distances: list[float] = field(default_factory=lambda: list(SEED002_TABLE1_DISTANCES), metadata=_meta("distance at each area", "m"))
-    model: AreaModelKind = field(default="power", metadata=_meta("power: Z = p A^q (default); log: Z = p + q ln A"))
-    reference_width: int = field(default=0, metadata=_meta("image width the table was measured at (0 = same as the camera)", "px", ge=0))
+    areas: list[float] = field(default_factory=lambda: list(SEED002_TABLE1_AREAS), metadata=field_meta("blob areas measured", "px^2"))
+    distances: list[float] = field(default_factory=lambda: list(SEED002_TABLE1_DISTANCES), metadata=field_meta("distance at each area", "m"))
+    model: AreaModelKind = field(default="power", metadata=field_meta("power: Z = p A^q (default); log: Z = p + q ln A"))
+    reference_width: int = field(default=0, metadata=field_meta("image width the table was measured at (0 = same as the camera)", "px", ge=0))
 
     def __post_init__(self) -> None:
         check_table(self.areas, self.distances)
@@ -71,9 +67,9 @@ class DepthDistanceConfig:
     """Median of the aligned depth image over the blob's middle."""
 
     type: Literal["depth"] = "depth"
-    inner: float = field(default=0.5, metadata=_meta("fraction of the box (each side) sampled, centred", "", gt=0, le=1))
-    min_valid: float = field(default=0.1, metadata=_meta("least fraction of sampled pixels with depth for an answer", "", ge=0, le=1))
-    offset: float = field(default=0.0, metadata=_meta("added to the depth reading: depth sees the target's near surface, "
+    inner: float = field(default=0.5, metadata=field_meta("fraction of the box (each side) sampled, centred", "", gt=0, le=1))
+    min_valid: float = field(default=0.1, metadata=field_meta("least fraction of sampled pixels with depth for an answer", "", ge=0, le=1))
+    offset: float = field(default=0.0, metadata=field_meta("added to the depth reading: depth sees the target's near surface, "
                                                       "so a ball's radius here ranges its centre", "m", ge=-10, le=10))
 
 
@@ -242,7 +238,7 @@ class DistanceEstimator:
         if isinstance(cfg, TableDistanceConfig):
             self.model = fit_area_distance(cfg.areas, cfg.distances, cfg.model)
 
-    def estimate(self, det: Detection, cam: CameraModel, depth: np.ndarray | None = None) -> float | None:
+    def estimate(self, det: Detection, cam: Intrinsics, depth: np.ndarray | None = None) -> float | None:
         c = self.cfg
         if isinstance(c, SizeDistanceConfig):
             s = apparent_size(det, c.measure)

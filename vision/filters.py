@@ -13,13 +13,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from core.schema import field_meta
+
 log = logging.getLogger(__name__)
-
-
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
 
 
 def _odd_or_zero(name: str, v: int) -> None:
@@ -31,12 +27,12 @@ def _odd_or_zero(name: str, v: int) -> None:
 class FilterConfig:
     """Which filters run, with kernel sizes in pixels (0 = off)."""
 
-    median: int = field(default=0, metadata=_meta("median kernel on the image before segmentation (odd, 0 off)", "px", ge=0, le=31))
-    gaussian: int = field(default=0, metadata=_meta("Gaussian kernel on the image after the median (odd, 0 off)", "px", ge=0, le=31))
-    gaussian_sigma: float = field(default=0.0, metadata=_meta("Gaussian sigma; 0 derives it from the kernel size", "px", ge=0, le=20))
-    open: int = field(default=0, metadata=_meta("opening kernel on each mask: removes specks (odd, 0 off)", "px", ge=0, le=31))
-    close: int = field(default=0, metadata=_meta("closing kernel on each mask: fills holes (odd, 0 off)", "px", ge=0, le=31))
-    dilate: int = field(default=0, metadata=_meta("dilation kernel on each mask after open/close (odd, 0 off)", "px", ge=0, le=31))
+    median: int = field(default=0, metadata=field_meta("median kernel on the image before segmentation (odd, 0 off)", "px", ge=0, le=31))
+    gaussian: int = field(default=0, metadata=field_meta("Gaussian kernel on the image after the median (odd, 0 off)", "px", ge=0, le=31))
+    gaussian_sigma: float = field(default=0.0, metadata=field_meta("Gaussian sigma; 0 derives it from the kernel size", "px", ge=0, le=20))
+    open: int = field(default=0, metadata=field_meta("opening kernel on each mask: removes specks (odd, 0 off)", "px", ge=0, le=31))
+    close: int = field(default=0, metadata=field_meta("closing kernel on each mask: fills holes (odd, 0 off)", "px", ge=0, le=31))
+    dilate: int = field(default=0, metadata=field_meta("dilation kernel on each mask after open/close (odd, 0 off)", "px", ge=0, le=31))
 
     def __post_init__(self) -> None:
         for name in ("median", "gaussian", "open", "close", "dilate"):

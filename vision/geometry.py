@@ -15,19 +15,19 @@ from __future__ import annotations
 import logging
 import math
 
-from vision.types import CameraModel
+from core.types import Intrinsics
 
 log = logging.getLogger(__name__)
 
 
-def bearing_elevation(u: float, v: float, cam: CameraModel, pan: float = 0.0, tilt: float = 0.0) -> tuple[float, float]:
+def bearing_elevation(u: float, v: float, cam: Intrinsics, pan: float = 0.0, tilt: float = 0.0) -> tuple[float, float]:
     """(bearing, elevation) in radians of pixel (u, v) seen by a camera at `pan`, `tilt` (rad)."""
     if cam.fx <= 0 or cam.fy <= 0:
         raise ValueError(f"camera intrinsics: fx={cam.fx}, fy={cam.fy}, expected focal lengths > 0 px")
     return pan + math.atan((cam.cx - u) / cam.fx), tilt + math.atan((cam.cy - v) / cam.fy)
 
 
-def pixel_of(bearing: float, elevation: float, cam: CameraModel, pan: float = 0.0,
+def pixel_of(bearing: float, elevation: float, cam: Intrinsics, pan: float = 0.0,
              tilt: float = 0.0) -> tuple[float, float] | None:
     """Where a direction (rad) appears in the image at `pan`, `tilt`; None when it is behind the camera.
 

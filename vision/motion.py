@@ -22,17 +22,12 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from core.schema import field_meta
 from vision.blobs import BlobFilterConfig, ColourBlobDetector, find_blobs
 from vision.colour import _Scratch
 from vision.types import Detection, Rect
 
 log = logging.getLogger(__name__)
-
-
-def _meta(doc: str, unit: str = "", **bounds: float) -> dict:
-    m = {"ge": None, "gt": None, "le": None, "lt": None, "doc": doc, "unit": unit}
-    m.update(bounds)
-    return m
 
 
 @dataclass
@@ -44,16 +39,16 @@ class MotionConfig:
     ego-motion frame (phase correlation) so trackers coast by it.
     """
 
-    enabled: bool = field(default=True, metadata=_meta("run the ego-motion test every frame (pipeline)"))
-    compensate: bool = field(default=True, metadata=_meta("measure an ego-motion frame's global image shift and move the trackers' predictions by it"))
-    min_response: float = field(default=0.05, metadata=_meta("phase-correlation peak below which the measured shift is not trusted", "", ge=0, le=1))
+    enabled: bool = field(default=True, metadata=field_meta("run the ego-motion test every frame (pipeline)"))
+    compensate: bool = field(default=True, metadata=field_meta("measure an ego-motion frame's global image shift and move the trackers' predictions by it"))
+    min_response: float = field(default=0.05, metadata=field_meta("phase-correlation peak below which the measured shift is not trusted", "", ge=0, le=1))
     tolerance: list[float] = field(default_factory=lambda: [25.0, 25.0, 25.0],
-                                   metadata=_meta("largest per-channel change (B, G, R) that is not motion", "grey levels"))
-    ego_fraction: float = field(default=0.3, metadata=_meta("share of moved pixels above which the frame is ego motion", "", gt=0, le=1))
-    ego_stride: int = field(default=4, metadata=_meta("subsample step for the whole-frame share when a window is used", "px", ge=1, le=16))
-    dilate: int = field(default=3, metadata=_meta("dilation of the motion mask, joining a mover's fragments (odd, 0 off)", "px", ge=0, le=31))
+                                   metadata=field_meta("largest per-channel change (B, G, R) that is not motion", "grey levels"))
+    ego_fraction: float = field(default=0.3, metadata=field_meta("share of moved pixels above which the frame is ego motion", "", gt=0, le=1))
+    ego_stride: int = field(default=4, metadata=field_meta("subsample step for the whole-frame share when a window is used", "px", ge=1, le=16))
+    dilate: int = field(default=3, metadata=field_meta("dilation of the motion mask, joining a mover's fragments (odd, 0 off)", "px", ge=0, le=31))
     blobs: BlobFilterConfig = field(default_factory=lambda: BlobFilterConfig(min_area=30.0),
-                                    metadata=_meta("which moving regions count as motion blobs"))
+                                    metadata=field_meta("which moving regions count as motion blobs"))
 
     def __post_init__(self) -> None:
         if len(self.tolerance) != 3:

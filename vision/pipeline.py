@@ -47,6 +47,7 @@ from typing import Sequence
 
 import numpy as np
 
+from core.types import Intrinsics
 from vision.acquire import Detector, TargetDetector, learn_target_colour
 from vision.attention import Attention
 from vision.config import PerceptionConfig
@@ -57,7 +58,7 @@ from vision.mosse import MosseTrack
 from vision.motion import EgoEstimate, EgoMotion, MotionDetector, MotionResult, is_moving
 from vision.predictive import PredictiveTracker, Track
 from vision.target_model import ModelStep, TargetModel
-from vision.types import CameraModel, Detection, Percept, Rect, TargetEstimate
+from vision.types import Detection, Percept, Rect, TargetEstimate
 from vision.window import camera_shift, merge_windows, touches_inner_edge, union
 
 log = logging.getLogger(__name__)
@@ -73,9 +74,9 @@ _GROW_ROUNDS = 3  # re-measurements of a blob cut by its window (each grows the 
 
 
 class Pipeline:
-    """Frames to percepts for one camera. `camera` is pinhole intrinsics (drivers.types.Intrinsics fits)."""
+    """Frames to percepts for one camera. `camera` is the pinhole `core.types.Intrinsics`."""
 
-    def __init__(self, config: PerceptionConfig, camera: CameraModel, detector: Detector | None = None) -> None:
+    def __init__(self, config: PerceptionConfig, camera: Intrinsics, detector: Detector | None = None) -> None:
         self.cfg = config
         self.camera = camera
         self.detector: Detector = detector or TargetDetector(config.target, config.filters,

@@ -1,7 +1,7 @@
 """Vision's own value types: rectangles, detections, target estimates and the per-frame `Percept`.
 
-vision/ may not import drivers/, so the camera model it needs is a Protocol
-that `drivers.types.Intrinsics` satisfies by shape. Pixel coordinates: x
+The camera model vision needs is `core.types.Intrinsics`, the one type the
+config, the drivers and the renderer use too. Pixel coordinates: x
 right, y down, origin at the top-left pixel's centre. Angles in radians,
 relative to the robot body (the camera head's pan/tilt at capture already
 added): bearing positive to the left (REP-103), elevation positive up.
@@ -10,18 +10,7 @@ added): bearing positive to the left (REP-103), elevation positive up.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol
-
-
-class CameraModel(Protocol):
-    """Pinhole intrinsics in pixels (drivers.types.Intrinsics has this shape)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+from typing import Mapping
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from vision.types import CameraModel, Rect
+from core.types import Intrinsics
+from vision.types import Rect
 
 
 def predict_window(previous: Rect | None, last: Rect, margin: float = 0.1) -> Rect:
@@ -78,7 +79,7 @@ def touches_inner_edge(box: Rect, window: Rect, width: int, height: int) -> bool
             or (box.y + box.h >= window.y + window.h and window.y + window.h < height))
 
 
-def camera_shift(d_pan: float, d_tilt: float, camera: CameraModel) -> tuple[float, float]:
+def camera_shift(d_pan: float, d_tilt: float, camera: Intrinsics) -> tuple[float, float]:
     """Image motion (px) of a distant scene point when the camera turns by d_pan, d_tilt (rad).
 
     Pan is positive to the left (REP-103): turning left moves the scene right

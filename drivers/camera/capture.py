@@ -22,7 +22,7 @@ import threading
 from dataclasses import dataclass
 from typing import Callable, Generic, TypeVar
 
-from drivers.clock import Clock
+from core.clock import Clock
 
 log = logging.getLogger(__name__)
 

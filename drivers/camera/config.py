@@ -1,7 +1,7 @@
-"""Config sections for real cameras, validated by `drivers.schema.load`.
+"""Config sections for real cameras, validated by `core.schema.load`.
 
 The robot config holds one of these under `camera:`, chosen by its `type`
-key (a tagged union in the lead's config). `fake: true` asks the assembly
+key (a tagged union in `robot/config.py`). `fake: true` asks the assembly
 code to put the simulated camera in its place; the drivers here only carry
 the key.
 """
@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from drivers.schema import spec
-from drivers.types import Intrinsics
+from core.schema import spec
+from core.types import Intrinsics
 
 
 @dataclass(frozen=True)

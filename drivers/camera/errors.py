@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import errno
 
-from drivers.errors import DeviceError, DeviceTimeout
+from core.errors import DeviceError, DeviceTimeout
 
 
 class CameraError(DeviceError):

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 from drivers.interfaces import FrameSource, PanTilt
-from drivers.types import DeviceInfo, Frame, Intrinsics
+from core.types import DeviceInfo, Frame, Intrinsics
 
 
 class HeadStampedCamera(FrameSource):

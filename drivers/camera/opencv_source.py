@@ -29,8 +29,8 @@ from drivers.camera.config import OpenCVCameraConfig
 from drivers.camera.errors import CameraError, CameraNoFrames, CameraNotFound, CameraPermission, device_hint
 from drivers.camera.image_folder import IMAGE_SUFFIXES, ImageFolderCapture
 from drivers.camera.threaded_source import ThreadedFrameSource
-from drivers.clock import Clock
-from drivers.types import DeviceInfo, Frame, Intrinsics
+from core.clock import Clock
+from core.types import DeviceInfo, Frame, Intrinsics
 
 log = logging.getLogger(__name__)
 

@@ -23,9 +23,9 @@ import numpy as np
 from drivers.camera.capture import Captured, FrameCapture
 from drivers.camera.config import RealSenseConfig, intrinsics_from
 from drivers.camera.errors import CameraBusy, CameraError, CameraNoFrames, CameraNotFound, CameraUnavailable
-from drivers.clock import Clock
+from core.clock import Clock
 from drivers.camera.threaded_source import ThreadedFrameSource
-from drivers.types import DeviceInfo, Frame, Intrinsics
+from core.types import DeviceInfo, Frame, Intrinsics
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from typing import Any
 
 from drivers.camera.capture import Captured, FrameCapture
 from drivers.interfaces import FrameSource
-from drivers.types import Frame
+from core.types import Frame
 
 
 class ThreadedFrameSource(FrameSource):

@@ -1,11 +1,11 @@
-"""The `base:` config section for a Kobuki, validated by `drivers.schema.load`."""
+"""The `base:` config section for a Kobuki, validated by `core.schema.load`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Literal
 
-from drivers.schema import spec
+from core.schema import spec
 
 
 @dataclass(frozen=True)

@@ -23,8 +23,8 @@ import threading
 from dataclasses import dataclass
 from typing import Callable
 
-from drivers.clock import Clock
-from drivers.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
+from core.clock import Clock
+from core.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
 from drivers.interfaces import DriveBase, Speaker
 from drivers.kobuki import codec, models
 from drivers.kobuki.config import KobukiConfig
@@ -35,7 +35,7 @@ from drivers.kobuki.odometry import Odometry
 from drivers.kobuki.session import KobukiSession
 from drivers.runner import Runner, RunnerFactory, ThreadedRunner
 from drivers.transport import Port, open_port
-from drivers.types import BaseState, DeviceInfo, DriveLimits
+from core.types import BaseState, DeviceInfo, DriveLimits
 
 log = logging.getLogger(__name__)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from drivers.types import DriveLimits
+from core.types import DriveLimits
 
 BAUD = 115200  # KDOC specifications.rst: 115200 8N1, no autobaud
 FEEDBACK_PERIOD = 0.020  # s, KDOC protocol.rst: feedback "streamed back ... at a rate of 20ms"

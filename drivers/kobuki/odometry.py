@@ -12,7 +12,7 @@ import math
 
 from drivers.kobuki import models
 from drivers.kobuki.feedback import CoreSensors, Inertia
-from drivers.types import Pose2D
+from core.types import Pose2D
 
 
 def wrap_angle(a: float) -> float:

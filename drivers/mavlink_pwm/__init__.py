@@ -2,5 +2,5 @@
 
 `codec` frames and decodes MAVLink with pymavlink's generated dialect,
 `mixer` turns (v, w) into pulse widths, `config` holds the config section and
-`driver` the `DriveBase` implementation (imported lazily by the lead's registry).
+`driver` the `DriveBase` implementation (imported lazily by `robot/assemble.py`'s driver table).
 """

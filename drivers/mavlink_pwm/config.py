@@ -1,11 +1,11 @@
-"""Config section of the MAVLink PWM motor board (`base: {type: mavlink-pwm, ...}`), validated by drivers.schema."""
+"""Config section of the MAVLink PWM motor board (`base: {type: mavlink-pwm, ...}`), validated by core.schema."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Literal
 
-from drivers.schema import spec
+from core.schema import spec
 
 CONNECTION_PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 

@@ -15,8 +15,8 @@ import os
 import time
 from typing import Any, Callable
 
-from drivers.clock import Clock
-from drivers.errors import DeviceError, DeviceTimeout
+from core.clock import Clock
+from core.errors import DeviceError, DeviceTimeout
 from drivers.interfaces import DriveBase
 from drivers.mavlink_pwm import mixer
 from drivers.mavlink_pwm.codec import key_from_secret, signing_timestamp
@@ -27,7 +27,7 @@ from drivers.mavlink_pwm.board_scale import BoardMixer
 from drivers.mavlink_pwm.telemetry import Telemetry
 from drivers.runner import Runner, RunnerFactory, ThreadedRunner
 from drivers.transport import Port, open_port
-from drivers.types import BaseState, DeviceInfo, DriveLimits
+from core.types import BaseState, DeviceInfo, DriveLimits
 
 log = logging.getLogger(__name__)
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import logging
 import select
 
-from drivers.errors import PortError
+from core.errors import PortError
 
 log = logging.getLogger(__name__)
 

@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Generator
 
-from drivers.errors import DeviceError, DeviceTimeout
+from core.errors import DeviceError, DeviceTimeout
 from drivers.mavlink_pwm import models
 from drivers.mavlink_pwm.board_scale import SPEED_PARAMS, BoardScale, param_names
 from drivers.mavlink_pwm.codec import MavCodec

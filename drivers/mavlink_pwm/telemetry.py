@@ -17,7 +17,7 @@ from typing import Any
 
 from drivers.mavlink_pwm import mixer, models
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
-from drivers.types import BaseState, Pose2D, RangeReading
+from core.types import BaseState, Pose2D, RangeReading
 
 log = logging.getLogger(__name__)
 

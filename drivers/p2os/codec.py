@@ -15,7 +15,7 @@ import struct
 from dataclasses import dataclass, field
 from enum import IntEnum
 
-from drivers.errors import ProtocolError
+from core.errors import ProtocolError
 
 HEADER = b"\xfa\xfb"
 MIN_COUNT = 3  # type byte + 2 checksum bytes [2.1]

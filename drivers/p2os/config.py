@@ -1,4 +1,4 @@
-"""The `base:` config section for a Pioneer (P2OS / AROS / ARCOS) base, validated by drivers.schema.load."""
+"""The `base:` config section for a Pioneer (P2OS / AROS / ARCOS) base, validated by core.schema.load."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from drivers.schema import spec
+from core.schema import spec
 
 STANDARD_BAUDS = (9600, 19200, 38400, 57600, 115200)
 

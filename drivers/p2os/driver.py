@@ -28,8 +28,8 @@ import logging
 import math
 from typing import Any
 
-from drivers.clock import Clock
-from drivers.errors import DeviceError, DeviceTimeout, PortError
+from core.clock import Clock
+from core.errors import DeviceError, DeviceTimeout, PortError
 from drivers.interfaces import DriveBase, Speaker
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.models import MODELS, PioneerModel, model_for
@@ -38,7 +38,7 @@ from drivers.p2os.session import (Connected, Encoders, Failed, Lost, P2OSSession
 from drivers.p2os.state import StateTracker
 from drivers.runner import Runner, RunnerFactory, ThreadedRunner
 from drivers.transport import Port, open_port
-from drivers.types import BaseState, DeviceInfo, DriveLimits
+from core.types import BaseState, DeviceInfo, DriveLimits
 
 log = logging.getLogger(__name__)
 

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from drivers.errors import DeviceError, DeviceTimeout, ProtocolError
+from core.errors import DeviceError, DeviceTimeout, ProtocolError
 from drivers.line_noise import NoiseReport
 from drivers.p2os.codec import (SIP_TYPES, Cmd, Packet, PacketType, Parser, Sip, decode_config, decode_encoder,
                                 decode_sip, decode_sync2, encode, encode_vel2)

@@ -17,7 +17,7 @@ from drivers.p2os.codec import Sip
 from drivers.p2os.models import SONAR_MAX_RANGE, PioneerModel
 
 SONAR_STALE = 1.0  # s; each disc of an 8-disc array fires every 0.32 s (SonarCycle 40 ms)
-from drivers.types import BaseState, Pose2D, RangeReading
+from core.types import BaseState, Pose2D, RangeReading
 
 POS_MASK = 0x7FFF  # 15-bit position counters
 POS_WRAP = 0x8000

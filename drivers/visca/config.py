@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from drivers.schema import spec
+from core.schema import spec
 
 MODEL_NAMES = ("EVI-D30", "EVI-D70", "EVI-D100")
 

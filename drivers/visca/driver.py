@@ -1,6 +1,6 @@
 """Sony VISCA pan-tilt-zoom camera driver (EVI-D30 / D70 / D100, or any VISCA head).
 
-Radians in, native units on the wire. REP-103 angles (drivers.types): +pan
+Radians in, native units on the wire. REP-103 angles (core.types): +pan
 turns left, +tilt looks up; VISCA's +pan is to the right (sheet 6), so pan
 flips sign here and nowhere else.
 
@@ -18,11 +18,11 @@ import threading
 from collections import deque
 from typing import Callable
 
-from drivers.clock import Clock
-from drivers.errors import DeviceError, DeviceFailed, DeviceTimeout, PortError
+from core.clock import Clock
+from core.errors import DeviceError, DeviceFailed, DeviceTimeout, PortError
 from drivers.interfaces import PanTilt
 from drivers.transport import open_port
-from drivers.types import DeviceInfo, PanTiltLimits, PanTiltState
+from core.types import DeviceInfo, PanTiltLimits, PanTiltState
 from drivers.udp_port import open_udp
 from drivers.visca import codec
 from drivers.visca.config import ViscaConfig

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from drivers.types import PanTiltLimits
+from core.types import PanTiltLimits
 
 
 @dataclass(frozen=True)

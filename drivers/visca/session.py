@@ -26,7 +26,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable
 
-from drivers.errors import DeviceError, DeviceTimeout, ProtocolError
+from core.errors import DeviceError, DeviceTimeout, ProtocolError
 from drivers.visca import codec
 from drivers.visca.codec import Reply
 

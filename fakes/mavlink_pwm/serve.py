@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from drivers.clock import RealClock
+from core.clock import RealClock
 from fakes.kinematics import EmptyWorld, WorldView
 from fakes.mavlink_pwm.board_config import read_key
 from fakes.mavlink_pwm.firmware import FakeBoardConfig, FakeRoverBoard, FakeSensor

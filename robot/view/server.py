@@ -34,7 +34,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from robot.loop import TickRecord
 from robot.tickdata import base_to_dict, command_to_dict
 from robot.view.latch import StopLatch

@@ -9,7 +9,7 @@ import pytest
 
 from behaviours.follow import STATES, TRANSITIONS, FollowBehaviour
 from behaviours.follow_config import FollowConfig, ObstacleConfig, SearchConfig
-from drivers.types import BaseState, PanTiltLimits, PanTiltState, Pose2D, RangeReading
+from core.types import BaseState, PanTiltLimits, PanTiltState, Pose2D, RangeReading
 from vision.types import Percept, Rect, TargetEstimate
 
 RATE = 20.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from behaviours.follow import FollowBehaviour
 from behaviours.follow_config import FollowConfig, ObstacleConfig
-from drivers.types import BaseState, Pose2D
+from core.types import BaseState, Pose2D
 
 from test_follow import RATE, percept, target
 
@@ -27,12 +27,3 @@ def test_stall_stops_at_once_and_waits_for_clear() -> None:
     run(1.2, (False, False))
     assert b.state in ("centre", "follow")
 
-
-def test_simple_follow_waits_on_a_stall_too() -> None:
-    from behaviours.simple_follow import SimpleFollow, SimpleFollowConfig
-
-    b = SimpleFollow(SimpleFollowConfig())
-    cmd = b.step(percept(0.2, target(0, 2.0)), BaseState(0.2), 0.2)
-    assert cmd.v > 0.0
-    cmd = b.step(percept(0.3, target(0, 2.0)), BaseState(0.3, stalled=(False, True)), 0.3)
-    assert b.state_name == "wait" and cmd.v == 0.0 and cmd.w == 0.0

@@ -28,7 +28,7 @@ def test_the_plan_is_seeded_and_keeps_faults_apart() -> None:
 
 def test_the_monitor_counts_wheels_driven_on_a_frozen_camera() -> None:
     """Independent of any loop: command the simulated base by hand while the camera is frozen."""
-    from drivers.clock import SimClock
+    from core.clock import SimClock
     from robot.assemble import build_robot
     from robot.config import load_config
     from fakes.world_file import FaultSpec

@@ -23,8 +23,8 @@ from typing import Any, Callable
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "drivers"))  # the rigs
 
-from drivers.clock import SimClock  # noqa: E402
-from drivers.types import DriveLimits, PanTiltLimits  # noqa: E402
+from core.clock import SimClock  # noqa: E402
+from core.types import DriveLimits, PanTiltLimits  # noqa: E402
 from fakes.kinematics import DiffDriveBody, EmptyWorld  # noqa: E402
 
 TICK = 0.05  # s: one control tick at the shipped 20 Hz loop rate

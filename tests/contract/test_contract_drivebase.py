@@ -9,8 +9,8 @@ import math
 
 import pytest
 
-from drivers import errors
-from drivers.errors import DeviceClosed, DeviceError
+from core import errors
+from core.errors import DeviceClosed, DeviceError
 from harness import BASE_TIMEOUT, TICK
 
 STILL = 1e-3  # m/s or rad/s
@@ -36,7 +36,7 @@ def hold(h, v: float, w: float, seconds: float) -> None:
 
 def device_failed() -> type[BaseException]:
     cls = getattr(errors, "DeviceFailed", None)
-    assert cls is not None, "drivers.errors has no DeviceFailed (issue 9 part 2: the runner's recorded failure)"
+    assert cls is not None, "core.errors has no DeviceFailed (issue 9 part 2: the runner's recorded failure)"
     return cls
 
 

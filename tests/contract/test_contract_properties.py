@@ -17,7 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import DeviceError
+from core.errors import DeviceError
 from harness import DRIVE_HARNESSES, HEAD_HARNESSES, TICK
 
 STILL = 1e-3

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from drivers.pty_pair import PtyPair

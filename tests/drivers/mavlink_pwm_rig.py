@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from drivers.pty_pair import PtyPair

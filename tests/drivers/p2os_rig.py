@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Callable
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS
 from drivers.pty_pair import PtyPair

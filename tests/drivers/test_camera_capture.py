@@ -13,7 +13,7 @@ import time
 import pytest
 
 from drivers.camera.capture import EndOfStream, FrameCapture
-from drivers.clock import RealClock, SimClock
+from core.clock import RealClock, SimClock
 
 WAIT = 2.0  # s: generous upper bound on any wait for the capture thread
 

@@ -1,4 +1,4 @@
-"""Camera config sections through drivers.schema: defaults, bounds, tagged union, intrinsics."""
+"""Camera config sections through core.schema: defaults, bounds, tagged union, intrinsics."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import yaml
 
 from drivers.camera import CalibrationConfig, OpenCVCameraConfig, RealSenseConfig
 from drivers.camera.config import intrinsics_from
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,8 @@ import numpy as np
 
 from drivers.camera import OpenCVCamera, OpenCVCameraConfig
 from drivers.camera.head_stamp import HeadStampedCamera
-from drivers.clock import SimClock
-from drivers.types import PanTiltLimits
+from core.clock import SimClock
+from core.types import PanTiltLimits
 from fakes.kinematics import EmptyWorld
 from fakes.sim_devices import SimPanTilt
 

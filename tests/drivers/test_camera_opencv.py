@@ -17,9 +17,9 @@ import pytest
 from drivers.camera import (CameraBusy, CameraError, CameraNotFound, CameraPermission, OpenCVCamera,
                             OpenCVCameraConfig)
 from drivers.camera.errors import device_hint
-from drivers.clock import SimClock
-from drivers.errors import DeviceClosed, DeviceError
-from drivers.schema import load
+from core.clock import SimClock
+from core.errors import DeviceClosed, DeviceError
+from core.schema import load
 
 WAIT = 2.0
 LEVELS = [20, 60, 100, 140, 180, 220]

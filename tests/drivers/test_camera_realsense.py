@@ -12,8 +12,8 @@ from hypothesis.extra.numpy import arrays
 
 from drivers.camera import CameraUnavailable, RealSenseCamera, RealSenseConfig
 from drivers.camera.realsense import colour_to_bgr, depth_to_metres, intrinsics_from_rs
-from drivers.clock import SimClock
-from drivers.errors import DeviceError
+from core.clock import SimClock
+from core.errors import DeviceError
 
 
 def test_missing_pyrealsense2_says_how_to_install_the_extra(monkeypatch):

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from drivers.camera import CameraBusy, OpenCVCamera, OpenCVCameraConfig
-from drivers.clock import SimClock
+from core.clock import SimClock
 
 WAIT = 2.0
 

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from drivers.errors import DeviceClosed
+from core.errors import DeviceClosed
 
 sys.path.insert(0, os.path.dirname(__file__))
 import kobuki_rig  # noqa: E402

@@ -1,12 +1,12 @@
-"""The Kobuki config section: defaults, validation by path, and what the lead's assembly imports."""
+"""The Kobuki config section: defaults, validation by path, and what the robot's assembly imports."""
 
 from __future__ import annotations
 
 import pytest
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from drivers.kobuki.config import KobukiConfig
-from drivers.schema import load
+from core.schema import load
 
 
 def test_defaults_and_a_typical_section():

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from drivers.errors import DeviceClosed
-from drivers.types import Pose2D
+from core.errors import DeviceClosed
+from core.types import Pose2D
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.kobuki.firmware import KobukiFakeOptions
 from kobuki_rig import Rig

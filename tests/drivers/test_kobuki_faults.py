@@ -7,8 +7,8 @@ import random
 
 import pytest
 
-from drivers.clock import SimClock
-from drivers.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
+from core.clock import SimClock
+from core.errors import DeviceFailed, DeviceTimeout, PortError, ProtocolError
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from drivers.pty_pair import PtyPair

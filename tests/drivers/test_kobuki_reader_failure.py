@@ -7,8 +7,8 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceFailed
+from core.clock import RealClock
+from core.errors import DeviceFailed
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from drivers.transport import open_port

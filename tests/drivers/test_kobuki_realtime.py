@@ -7,8 +7,8 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceFailed, PortError
+from core.clock import RealClock
+from core.errors import DeviceFailed, PortError
 from drivers.kobuki.config import KobukiConfig
 from drivers.kobuki.driver import Kobuki
 from fakes.kobuki import serve
@@ -69,7 +69,7 @@ def test_tcp_fake_reconnect_after_the_server_restarts():
 
 
 def test_reader_thread_silent_device_times_out_and_sends_nothing():
-    from drivers.errors import DeviceTimeout
+    from core.errors import DeviceTimeout
     from drivers.pty_pair import PtyPair
 
     with PtyPair() as pair:

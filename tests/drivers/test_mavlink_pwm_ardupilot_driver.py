@@ -9,7 +9,7 @@ import math
 
 import pytest
 
-from drivers.errors import DeviceError, DeviceTimeout
+from core.errors import DeviceError, DeviceTimeout
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.mavlink_pwm.firmware import FakeBoardConfig
 from mavlink_pwm_rig import Rig

@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from drivers.errors import ConfigError, DeviceError, DeviceFailed, DeviceTimeout, PortError
+from core.errors import ConfigError, DeviceError, DeviceFailed, DeviceTimeout, PortError
 from drivers.mavlink_pwm.config import ChannelCalibration, MavlinkPwmConfig, RangeMount
-from drivers.schema import load
+from core.schema import load
 from fakes.kinematics import EmptyWorld
 from fakes.mavlink_pwm.firmware import FakeBoardConfig, FakeSensor
 

@@ -7,8 +7,8 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceFailed
+from core.clock import RealClock
+from core.errors import DeviceFailed
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from drivers.transport import open_port

@@ -7,8 +7,8 @@ import argparse
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceTimeout
+from core.clock import RealClock
+from core.errors import DeviceTimeout
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from fakes.mavlink_pwm import serve

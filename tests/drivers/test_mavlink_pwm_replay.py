@@ -9,7 +9,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.driver import MavlinkPwmBase
 from drivers.pty_pair import PtyPair

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import DeviceError, DeviceTimeout
+from core.errors import DeviceError, DeviceTimeout
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
 from drivers.mavlink_pwm.session import BoardBack, BoardLost, Failed, MavlinkPwmSession, Ready
 from fakes.kinematics import EmptyWorld

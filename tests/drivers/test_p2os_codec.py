@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import ProtocolError
+from core.errors import ProtocolError
 from drivers.p2os.codec import (Cmd, Packet, Parser, checksum, decode_config, decode_encoder, decode_sip,
                                 decode_sync2, encode, encode_str, encode_vel2, frame)
 

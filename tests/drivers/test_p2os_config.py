@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from drivers.p2os.config import P2OSConfig
-from drivers.schema import load
+from core.schema import load
 
 
 def test_minimal_section_loads_with_safe_defaults() -> None:

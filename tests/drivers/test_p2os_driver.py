@@ -7,8 +7,8 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceClosed
+from core.clock import RealClock
+from core.errors import DeviceClosed
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS
 from drivers.transport import open_port

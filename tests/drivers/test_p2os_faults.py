@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from drivers.errors import DeviceTimeout, PortError
+from core.errors import DeviceTimeout, PortError
 from drivers.p2os.codec import Cmd, encode
 from drivers.runner import lockstep
 from fakes.p2os.firmware import FakeP2OSConfig
@@ -139,7 +139,7 @@ def test_robot_left_open_by_a_crashed_client() -> None:
 def test_cable_pulled_in_real_mode_is_seen_by_the_reader_thread() -> None:
     import threading
 
-    from drivers.clock import RealClock
+    from core.clock import RealClock
     from drivers.p2os.config import P2OSConfig
     from drivers.p2os.driver import P2OS
     from fakes.p2os.serve import SteppingCore
@@ -165,7 +165,7 @@ def test_cable_pulled_in_real_mode_is_seen_by_the_reader_thread() -> None:
 def test_reconnect_with_backoff_in_real_mode() -> None:
     import threading
 
-    from drivers.clock import RealClock
+    from core.clock import RealClock
     from drivers.p2os.config import P2OSConfig
     from drivers.p2os.driver import P2OS
     from fakes.p2os.serve import SteppingCore
@@ -202,7 +202,7 @@ def test_reconnect_with_backoff_in_real_mode() -> None:
 
 
 def test_failed_open_releases_the_port_it_opened(tmp_path) -> None:
-    from drivers.clock import SimClock
+    from core.clock import SimClock
     from drivers.p2os.config import P2OSConfig
     from drivers.p2os.driver import P2OS
     from drivers.pty_pair import PtyPair
@@ -224,7 +224,7 @@ def test_pulled_cable_with_reconnect_reopens_the_port_and_recovers() -> None:
     import socket
     import threading
 
-    from drivers.clock import RealClock
+    from core.clock import RealClock
     from drivers.p2os.config import P2OSConfig
     from drivers.p2os.driver import P2OS
     from fakes.p2os.serve import SteppingCore

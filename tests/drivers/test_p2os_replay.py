@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.p2os.codec import SIP_TYPES, Parser, decode_config, decode_sip, decode_sync2
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS

@@ -11,7 +11,7 @@ import dataclasses
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import DeviceTimeout
+from core.errors import DeviceTimeout
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.session import Connected, Lost, P2OSSession, Ready, RobotConfig, SipReceived, Stale
 from fakes.p2os.firmware import make_fake

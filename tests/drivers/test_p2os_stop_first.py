@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 import time
 
-from drivers.clock import RealClock
+from core.clock import RealClock
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS
 from drivers.pty_pair import PtyPair

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from drivers.errors import DeviceTimeout, PortError
+from core.errors import DeviceTimeout, PortError
 from drivers.pty_pair import PtyPair
 
 WAIT = 2.0

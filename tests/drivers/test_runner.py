@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from drivers.clock import RealClock, SimClock
-from drivers.errors import DeviceFailed, PortError
+from core.clock import RealClock, SimClock
+from core.errors import DeviceFailed, PortError
 from drivers.pty_pair import PtyPair
 from drivers.runner import SESSION, LockstepRunner, ThreadedRunner, lockstep
 

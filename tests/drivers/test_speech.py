@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from drivers.errors import DeviceClosed, DeviceError
+from core.errors import DeviceClosed, DeviceError
 from drivers.speech import EspeakSpeaker, LogSpeaker
 
 

@@ -12,7 +12,7 @@ import time
 import pytest
 import serial
 
-from drivers.errors import PortError
+from core.errors import PortError
 from drivers.pty_pair import PtyPair
 from drivers.transport import _hint, open_port
 

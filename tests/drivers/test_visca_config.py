@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from drivers.visca.config import ViscaConfig
 from visca_rig import Rig
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from drivers.errors import DeviceError, DeviceTimeout, PortError, ProtocolError
+from core.errors import DeviceError, DeviceTimeout, PortError, ProtocolError
 from fakes.visca.camera import FakeOptions
 from visca_rig import Rig
 

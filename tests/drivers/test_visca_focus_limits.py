@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from drivers.errors import DeviceError
+from core.errors import DeviceError
 from drivers.visca import codec
 from visca_rig import Rig
 

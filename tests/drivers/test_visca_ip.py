@@ -9,9 +9,9 @@ import socket
 
 import pytest
 
-from drivers.clock import RealClock, SimClock
+from core.clock import RealClock, SimClock
 from drivers.udp_port import UdpPort, parse_udp_url
-from drivers.errors import PortError
+from core.errors import PortError
 from drivers.visca import codec
 from drivers.visca.config import ViscaConfig
 from drivers.visca.driver import ViscaPanTilt

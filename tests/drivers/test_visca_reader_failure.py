@@ -8,8 +8,8 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
-from drivers.errors import DeviceFailed
+from core.clock import RealClock
+from core.errors import DeviceFailed
 from drivers.transport import open_port
 from drivers.visca.config import ViscaConfig
 from drivers.visca.driver import ViscaPanTilt

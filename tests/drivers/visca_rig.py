@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from drivers.pty_pair import PtyPair
 from drivers.visca.config import ViscaConfig
 from drivers.visca.driver import ViscaPanTilt

@@ -297,7 +297,7 @@ def test_player_vel2_stream_turns_left_and_aria_motion_moves_forward() -> None:
 
 
 def test_make_fake_from_the_robots_base_section() -> None:
-    from drivers.p2os.config import P2OSConfig  # the lead hands the driver's config section in
+    from drivers.p2os.config import P2OSConfig  # the assembly hands the driver's config section in
 
     fw = make_fake(EmptyWorld(), P2OSConfig(port="/dev/ttyUSB0", model="p3at", baud=19200))
     assert fw.robot.subclass == "p3at" and fw.baud == 19200

@@ -7,7 +7,7 @@ import threading
 
 import pytest
 
-from drivers.clock import RealClock
+from core.clock import RealClock
 from drivers.p2os.config import P2OSConfig
 from drivers.p2os.driver import P2OS
 from fakes.p2os.serve import add_arguments, make_server

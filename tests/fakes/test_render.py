@@ -12,7 +12,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from drivers.types import Intrinsics
+from core.types import Intrinsics
 from fakes.render import Renderer
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict

@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from drivers.clock import SimClock
-from drivers.errors import DeviceClosed, DeviceError
+from core.clock import SimClock
+from core.errors import DeviceClosed, DeviceError
 from drivers.interfaces import Pollable
-from drivers.types import DriveLimits, PanTiltLimits, Pose2D
+from core.types import DriveLimits, PanTiltLimits, Pose2D
 from fakes.render import Renderer
 from fakes.sim_devices import SimBase, SimCamera, SimPanTilt, lockstep
 from fakes.world import World

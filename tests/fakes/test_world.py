@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from fakes.kinematics import DiffDriveBody
 from fakes.paths import ScriptedPath
 from fakes.render import Renderer

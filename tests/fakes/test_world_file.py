@@ -10,8 +10,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from fakes import world_file as wf
 from fakes.world_file import DEFAULT_WORLD, WorldSpec, load_world, world_from_dict
 

@@ -156,7 +156,7 @@ def test_a_real_process_with_a_bad_number_prints_one_usage_error() -> None:
 @given(x=st.integers(-500, 6000), y=st.integers(-500, 6000), w=st.integers(1, 6000), h=st.integers(1, 6000))
 def test_an_init_box_is_refused_when_mostly_outside_else_clipped_inside(x: int, y: int, w: int, h: int) -> None:
     """Property: `--init` never starts on a box reaching outside the image, nor on one mostly outside it."""
-    from drivers.errors import ConfigError
+    from core.errors import ConfigError
     from robot.track import fit_box
     from vision.types import Rect
 
@@ -174,7 +174,7 @@ def test_an_init_box_is_refused_when_mostly_outside_else_clipped_inside(x: int, 
 def test_init_100_100_5000_5000_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     from robot.track import fit_box
     from vision.types import Rect
-    from drivers.errors import ConfigError
+    from core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="more than half of the box lies outside"):
         fit_box(Rect(100, 100, 5000, 5000), 320, 240)

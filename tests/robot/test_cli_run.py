@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from behaviours.types import Command
-from drivers.types import BaseState
+from core.types import BaseState
 from robot.cli import main
 from robot.loop import TickRecord
 from robot.status import StatusLine

@@ -114,7 +114,7 @@ def test_a_log_line_does_not_run_into_the_live_status_line() -> None:
     import logging
 
     from behaviours.types import Command
-    from drivers.types import BaseState
+    from core.types import BaseState
     from robot.loop import TickRecord
     from robot.status import StatusLine
     from vision.types import Percept

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from behaviours.follow_config import FollowConfig
-from drivers.errors import ConfigError
-from drivers.yaml12 import load_yaml12
+from core.errors import ConfigError
+from core.yaml12 import load_yaml12
 from robot.config import load_config
 from vision.config import PerceptionConfig
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from robot.cli import main
 from robot.config import RobotConfig, load_config
 
@@ -34,7 +34,10 @@ CASES = [
     ("loop:\n  rate: 20\n  camera_timeout: 0.01\n", ["loop.camera_timeout: 0.01 s is shorter than one tick"]),
     ("camera:\n  type: sim\n  width: 8\n", ["camera.width: 8 is out of range, expected at least 16"]),
     ("base:\n  type: sim\n  ranges:\n    - {angle_deg: 400}\n", ["base.ranges.0.angle_deg: 400.0 is out of range"]),
-    ("behaviour:\n  type: simple-follow\n  distance: '1 m'\n", ["behaviour.distance: got '1 m', expected a number"]),
+    ("behaviour:\n  distance: '1 m'\n", ["behaviour.distance: got '1 m', expected a number"]),
+    # the toy follower and detector are gone: naming them is an error that lists what is there
+    ("behaviour:\n  type: simple-follow\n", ["behaviour.type: got 'simple-follow'", "'follow'"]),
+    ("perception:\n  type: colour-threshold\n", ["perception.type: got 'colour-threshold'", "'tracking'"]),
 ]
 
 

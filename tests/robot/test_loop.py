@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from drivers.errors import SafetyStop
+from core.errors import SafetyStop
 from robot.assemble import build_robot
 from robot.config import load_config
 

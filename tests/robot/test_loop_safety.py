@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from drivers.errors import SafetyStop, StopReason
+from core.errors import SafetyStop, StopReason
 from robot.config import load_config
 from robot.loop import StallWatchdog
 from tests.robot.test_loop import REPO, _robot, _run

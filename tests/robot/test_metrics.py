@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from behaviours.types import Command
-from drivers.types import BaseState, Frame, Intrinsics
+from core.types import BaseState, Frame, Intrinsics
 from fakes.render import FrameTruth, TargetPixels
 from fakes.world import CameraPose
 from robot.loop import TickRecord

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from behaviours.types import Command
-from drivers.types import BaseState
+from core.types import BaseState
 from robot.loop import TickRecord
 from robot.metrics import Metrics
 from vision.types import Percept, Rect, TargetEstimate

@@ -17,7 +17,7 @@ pytest.importorskip("mcap", reason="the `record` extra (mcap) is not installed")
 from mcap.reader import make_reader  # noqa: E402
 
 from behaviours.types import Command  # noqa: E402
-from drivers.types import BaseState, Frame, Intrinsics  # noqa: E402
+from core.types import BaseState, Frame, Intrinsics  # noqa: E402
 from robot.cli import main  # noqa: E402
 from robot.loop import TickRecord  # noqa: E402
 from robot.mcap_read import decode_image, read_recording  # noqa: E402

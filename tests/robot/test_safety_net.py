@@ -34,7 +34,7 @@ REPO = Path(__file__).resolve().parents[2]
 
 CHILD = textwrap.dedent("""
     import sys, time
-    from drivers.clock import RealClock
+    from core.clock import RealClock
     from robot.assemble import BASE_DRIVERS, import_object
     from robot.config import load_config
 

@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from drivers.clock import SimClock
+from core.clock import SimClock
 from fakes.world import World
 from fakes.world_file import load_world
 from robot.assemble import build_robot

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from hypothesis import given, strategies as st
 
-from drivers.types import BaseState
+from core.types import BaseState
 from robot.teleop import KEYS, KeyParser, Teleop
 
 

@@ -8,7 +8,7 @@ import cv2
 import pytest
 
 from bench.sequences import Ball, Scene
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from robot import track
 
 PERCEPTION = """\

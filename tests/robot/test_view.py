@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("aiohttp", reason="the `view` extra (aiohttp) is not installed")
 
-from drivers.errors import ConfigError  # noqa: E402
+from core.errors import ConfigError  # noqa: E402
 from robot.assemble import build_robot  # noqa: E402
 from robot.config import load_config  # noqa: E402
 from robot.view.server import open_view, parse_address  # noqa: E402

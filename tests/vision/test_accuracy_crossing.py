@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from drivers.schema import load
+from core.schema import load
 from fakes.render import Renderer
 from fakes.world import World
 from fakes.world_file import WorldSpec

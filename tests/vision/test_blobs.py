@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from vision.blobs import BlobFilterConfig, ColourBlobDetector, find_blobs
 from vision.colour import ColourClassConfig
 from vision.filters import FilterConfig

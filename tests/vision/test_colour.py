@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from vision.colour import ColourClassConfig, ColourSegmenter, channel_max, convert, space_channel_index
 from vision.types import Rect
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 from hypothesis import given, settings, strategies as st
 
-from drivers.schema import load
+from core.schema import load
 from vision.colour import ColourClassConfig, ColourSegmenter, channel_max
 from vision.colour_learn import colour_class_yaml, learn_colour_class
 from vision.types import Rect

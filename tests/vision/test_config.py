@@ -1,9 +1,9 @@
-"""Perception config: bounds and cross-field checks, in code and through drivers.schema."""
+"""Perception config: bounds and cross-field checks, in code and through core.schema."""
 
 import pytest
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from vision.config import PerceptionConfig, TargetConfig, WindowConfig
 from vision.distance import TableDistanceConfig
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from drivers.errors import ConfigError
-from drivers.schema import load
-from drivers.types import Intrinsics
+from core.errors import ConfigError
+from core.schema import load
+from core.types import Intrinsics
 from vision.circles import find_circles
 from vision.distance import (SEED002_TABLE1_AREAS, SEED002_TABLE1_DISTANCES, DepthDistanceConfig, DistanceConfig,
                              DistanceEstimator,

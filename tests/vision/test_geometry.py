@@ -7,7 +7,7 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from drivers.types import Intrinsics
+from core.types import Intrinsics
 from vision.geometry import angular_size, bearing_elevation, pixel_of
 
 CAM = Intrinsics.from_fov(640, 480, math.radians(60))

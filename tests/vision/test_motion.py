@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from drivers.errors import ConfigError
-from drivers.schema import load
+from core.errors import ConfigError
+from core.schema import load
 from vision.blobs import BlobFilterConfig, ColourBlobDetector
 from vision.colour import ColourClassConfig
 from vision.motion import MotionConfig, MotionDetector, merge_rects, moving_colour_blobs

@@ -16,7 +16,7 @@ from typing import Any
 
 import yaml
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 
 
 class Yaml12Loader(yaml.SafeLoader):

@@ -24,20 +24,52 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
-from drivers.errors import ConfigError
-from drivers.yaml12 import load_yaml12
+from core.errors import ConfigError
+from core.yaml12 import load_yaml12
 
 _MISSING = dataclasses.MISSING
+
+
+def field_meta(doc: str = "", unit: str = "", *, ge: float | None = None, gt: float | None = None,
+               le: float | None = None, lt: float | None = None) -> dict[str, Any]:
+    """The metadata the loader and `describe` read from a field: bounds, doc and unit.
+
+    For a plain `dataclasses.field(..., metadata=field_meta(...))` where
+    `spec` does not fit (every layer's config classes use one of the two, so
+    the keys are spelled in one place).
+    """
+    return {"ge": ge, "gt": gt, "le": le, "lt": lt, "doc": doc, "unit": unit}
 
 
 def spec(default: Any = _MISSING, *, default_factory: Any = _MISSING, ge: float | None = None,
          gt: float | None = None, le: float | None = None, lt: float | None = None,
          doc: str = "", unit: str = "") -> Any:
     """A dataclass field with bounds and documentation."""
-    meta = {"ge": ge, "gt": gt, "le": le, "lt": lt, "doc": doc, "unit": unit}
+    meta = field_meta(doc, unit, ge=ge, gt=gt, le=le, lt=lt)
     if default_factory is not _MISSING:
         return dataclasses.field(default_factory=default_factory, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
+
+
+def check_bounds(obj: Any) -> None:
+    """Enforce a dataclass's ge/gt/le/lt metadata when it is built in code, not through `load`.
+
+    Called from a config class's `__post_init__`, so a bad value is refused
+    however the object is made; raises ValueError, which `load` reports under
+    the section's path.
+    """
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            continue
+        m = f.metadata or {}
+        unit = f" {m['unit']}" if m.get("unit") else ""
+        for key, ok, words in (("ge", v >= (m.get("ge") or 0), "at least"),
+                               ("gt", v > (m.get("gt") or 0), "greater than"),
+                               ("le", v <= (m.get("le") or 0), "at most"),
+                               ("lt", v < (m.get("lt") or 0), "less than")):
+            if m.get(key) is not None and not ok:
+                raise ValueError(f"{f.name}: {v!r} is out of range, expected {words} {m[key]}{unit}")
 
 
 def _join(path: str, key: Any) -> str:
