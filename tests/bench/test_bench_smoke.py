@@ -149,3 +149,10 @@ def test_colour_world_bench_counts_frames_of_a_few_worlds():
         "perception.target.colours=[{name: x, space: hsv, centre: [60, 210, 150], lower: [2, 10, 10], upper: [2, 10, 10]}]"],
         worlds=2)
     assert seen2 == seen and none == 0  # a green class never finds the red ball
+
+
+def test_render_bench_times_every_size_moving_and_still() -> None:
+    from bench.bench_render import SIZES, measure
+    figures = measure(frames=1)
+    assert set(figures) == {f"{w}x{h}_{k}" for w, h in SIZES for k in ("moving", "still")}
+    assert all(ms > 0 for ms in figures.values())

@@ -55,6 +55,7 @@ def test_the_monitor_counts_wheels_driven_on_a_frozen_camera() -> None:
         assert mon.check(robot.clock.now()) is None  # stopped: safe, however stale
 
 
+@pytest.mark.slow  # a soak of the whole robot
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_every_fault_kind_is_injected_and_the_run_goes_to_the_end(platform: str) -> None:
     r = result(platform)
@@ -65,6 +66,7 @@ def test_every_fault_kind_is_injected_and_the_run_goes_to_the_end(platform: str)
     assert injected == expected
 
 
+@pytest.mark.slow  # a soak of the whole robot
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_no_unsafe_tick_the_robot_could_have_prevented(platform: str) -> None:
     r = result(platform)
@@ -72,12 +74,14 @@ def test_no_unsafe_tick_the_robot_could_have_prevented(platform: str) -> None:
     assert r["unsafe_ticks_robot"] == 0, robot_causes
 
 
+@pytest.mark.slow  # a soak of the whole robot
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_every_fault_is_reported_by_name(platform: str) -> None:
     r = result(platform)
     assert r["faults_reported"] == r["faults_injected"], r["unreported"]
 
 
+@pytest.mark.slow  # a soak of the whole robot
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_the_robot_follows_again_after_every_fault(platform: str) -> None:
     r = result(platform)
@@ -89,6 +93,7 @@ def test_a_fault_window_is_its_start_plus_its_duration() -> None:
     assert f.end == 12.5
 
 
+@pytest.mark.slow  # a soak of the whole robot
 def test_a_quiet_console_does_not_hide_faults_from_the_monitor() -> None:
     """The bench's own command line logs errors only; the garbage warnings must still reach the monitor."""
     import logging

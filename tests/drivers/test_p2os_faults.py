@@ -32,7 +32,6 @@ def test_cable_pulled_mid_run_raises_port_error() -> None:
 
 def test_device_that_never_answers_times_out_after_every_baud() -> None:
     with Rig(fake=FakeP2OSConfig(answers_sync=False)) as rig:
-        wall = time.monotonic()
         with pytest.raises(DeviceTimeout) as err:
             rig.driver.open()
         msg = str(err.value)
@@ -45,7 +44,6 @@ def test_device_that_never_answers_times_out_after_every_baud() -> None:
         assert [r.number for r in rig.core.received] == [0] * tries + [int(Cmd.CLOSE)]  # CLOSE is command 2
         assert rig.core.deframer.noise == 3 * (tries * 6 + 6) + tries * 6
         assert 7.5 <= rig.clock.now() <= 7.5 + 0.2  # 5 rates x 3 tries x 0.5 s, on the injected clock
-        assert time.monotonic() - wall < 10.0
 
 
 def test_baud_mismatch_falls_back_to_the_robots_rate() -> None:

@@ -76,7 +76,7 @@ def test_writing_to_a_pty_nobody_reads_times_out_instead_of_hanging():
 
 def test_hang_up_makes_driver_reads_and_writes_fail_quickly_with_the_port_named():
     pair = PtyPair()
-    port = pair.open_driver_port(timeout=0.5)
+    port = pair.open_driver_port(timeout=10.0)  # a read that waited for the timeout would be unmistakable
     pair.write(b"last words")
     pair.settle()
     assert port.read_available() == b"last words"
@@ -86,7 +86,7 @@ def test_hang_up_makes_driver_reads_and_writes_fail_quickly_with_the_port_named(
         port.read(10)
     with pytest.raises(PortError, match=pair.slave_path):
         port.write(b"stop")
-    assert time.monotonic() - t0 < 0.5  # failed at once, not after the read timeout
+    assert time.monotonic() - t0 < 5.0  # failed at once, not after the 10 s read timeout (a deadline, not a speed claim)
     port.close()
 
 

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import logging
 import math
-import time
 
 import cv2
 import numpy as np
@@ -17,7 +15,6 @@ from fakes.render import Renderer
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict
 
-log = logging.getLogger(__name__)
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")  # no nan/inf leaks from the ray maths
 W, H, HFOV = 320, 240, math.radians(60)
 
@@ -234,27 +231,6 @@ def test_cached_static_layer_gives_the_same_image_as_a_fresh_render():
     fresh = Renderer(w, 160, 120, HFOV).render(6.0)
     assert np.array_equal(cached[0], fresh[0]) and np.array_equal(cached[1], fresh[1])
     assert cached[2] == fresh[2]
-
-
-def test_render_time_is_measured_and_reported(record_property):
-    """Not an assertion on speed (the machine is shared): the figures go to the test report and the log."""
-    world = World(load_world(DEFAULT_WORLD))
-    figures = {}
-    for width, height in ((160, 120), (320, 240), (640, 480)):
-        r = Renderer(world, width, height, HFOV)
-        r.render(0.0)
-        n = 10
-        for label, turn in (("moving", 0.01), ("still", 0.0)):
-            t0 = time.perf_counter()
-            for _ in range(n):
-                world.head.pan += turn  # a moving camera redraws the whole room every frame
-                img, _, _ = r.render(0.0)
-            figures[f"{width}x{height}_{label}"] = (time.perf_counter() - t0) / n * 1e3
-        world.head.pan = 0.0
-        assert img.shape == (height, width, 3) and img.dtype == np.uint8
-    for k, ms in figures.items():
-        record_property(f"render_ms_{k}", round(ms, 2))
-        log.warning("render %s: %.2f ms/frame", k, ms)
 
 
 def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_appear(monkeypatch):

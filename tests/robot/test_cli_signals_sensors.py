@@ -99,6 +99,7 @@ def test_check_passes_when_the_rangers_report(capsys: pytest.CaptureFixture[str]
     assert "NOT REPORTING" not in capsys.readouterr().out
 
 
+@pytest.mark.slow  # whole-robot drives through the CLI
 def test_drive_refuses_without_the_declared_rangers_unless_told(silent_board: str,
                                                                 capsys: pytest.CaptureFixture[str]) -> None:
     base = ["drive", PWM, "--set", f"base.port={silent_board}", "--set", "camera.fake=true", "--forward", "0.05"]

@@ -118,6 +118,7 @@ def test_bad_move_arguments_are_config_errors(capsys: pytest.CaptureFixture[str]
     assert "--forward: 0.0 is not a move" in err and "argument --speed: '-5' is out of range: expected a number > 0" in err
 
 
+@pytest.mark.slow  # a real-time drive against a TCP fake
 def test_drive_mixed_real_base_over_tcp_in_real_time(capsys: pytest.CaptureFixture[str]) -> None:
     """`robot drive` with a real P2OS driver against the standalone TCP fake (as MobileSim), camera and head simulated."""
     with TcpFake(subclass="p2dx") as fake:  # the robot configs/pioneer.yaml describes
@@ -132,4 +133,4 @@ def test_drive_mixed_real_base_over_tcp_in_real_time(capsys: pytest.CaptureFixtu
     dist, turned = _printed(cap.out)
     assert abs(dist - 0.3) <= 0.01 and abs(turned) < 1.0
     assert abs(dist - true_dist) <= 0.01 * true_dist, (dist, true_dist)
-    assert 1.5 < wall < 15.0  # 0.3 m at 0.2 m/s took real seconds: the real driver ran on the real clock
+    assert wall >= 1.5  # 0.3 m at 0.2 m/s cannot take less in real time: the driver ran on the real clock

@@ -12,6 +12,8 @@ from robot.config import load_config
 from robot.drive import move
 from tests.robot.bench_rig import CONFIGS, TcpFake
 
+pytestmark = pytest.mark.slow  # a whole robot in real time against a TCP fake
+
 
 def test_the_simulated_body_follows_the_real_base_odometry() -> None:
     with TcpFake(subclass="p2dx") as fake:  # a real P2OS base as far as the robot knows (MobileSim's port)

@@ -64,6 +64,7 @@ def test_an_rgbd_robot_replays_exactly_with_its_recorded_depth(tmp_path: Path) -
     assert depth.dtype.name == "float32" and depth.shape == (240, 424) and depth.max() > 0
 
 
+@pytest.mark.slow  # a whole run recorded, then replayed on the page
 def test_replay_on_the_operator_page(recording: Path, tmp_path: Path) -> None:
     pytest.importorskip("aiohttp", reason="the `view` extra (aiohttp) is not installed")
     import re

@@ -7,7 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from robot.cli import main
+
+pytestmark = pytest.mark.slow  # whole-robot runs, one through the installed command
 
 REPO = Path(__file__).resolve().parents[2]
 

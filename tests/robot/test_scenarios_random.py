@@ -6,6 +6,7 @@ import json
 import math
 from pathlib import Path
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -88,6 +89,7 @@ def test_distribution_names_the_worst_world_by_its_seed() -> None:
     assert d["time_to_acquire_s"]["worst"] == 2.0  # the never-acquired world is listed apart
 
 
+@pytest.mark.slow  # whole-robot runs in drawn worlds
 def test_short_random_run_prints_the_table_and_json_and_replays_a_world(tmp_path: Path, capsys) -> None:
     out = tmp_path / "s.json"
     code = main(["scenarios", str(REPO / "configs" / "sim.yaml"), "--random", "2", "--seed", "7",

@@ -106,6 +106,7 @@ def test_build_robot_picks_lockstep_for_all_fakes_and_real_time_for_a_mix() -> N
         mixed.close()
 
 
+@pytest.mark.slow  # a whole run in real time
 def test_robot_run_of_a_mixed_config_ticks_in_real_time() -> None:
     """`robot run` with a real base (the TCP fake, as MobileSim) and a simulated camera and head."""
     with TcpFake(subclass="p2dx") as fake:

@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from hypothesis import given, strategies as st
 
 from core.types import BaseState
@@ -66,6 +67,7 @@ def _read(fd: int, seconds: float) -> str:
     return out.decode(errors="replace")
 
 
+@pytest.mark.slow  # the whole robot driven through the CLI in a terminal
 def test_teleop_in_a_terminal_drives_stops_and_quits(tmp_path: Path) -> None:
     master, slave = pty.openpty()
     exe = Path(sys.executable).with_name("robot")

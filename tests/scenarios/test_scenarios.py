@@ -19,6 +19,8 @@ import pytest
 from robot.cli import main
 from robot.config import load_config
 
+pytestmark = pytest.mark.slow  # closed-loop scenarios of every platform
+
 REPO = Path(__file__).resolve().parents[2]
 PLATFORMS = ("pioneer", "kobuki", "pwm")
 PERSON = {"pwm"}
