@@ -27,8 +27,8 @@ itself there:
     .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
 
 One OpenCV thread (cv2.setNumThreads(1)), as on a small robot computer.
-Nothing here is a timed assertion; the numbers go into README.md
-(Vision: speed and success) and docs/readme/vision-tracking.md.
+Nothing here is a timed assertion; the numbers go into
+docs/readme/vision-tracking.md (Speed and success).
 """
 
 from __future__ import annotations
