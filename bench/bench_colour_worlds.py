@@ -68,6 +68,8 @@ def evaluate(config: str, overrides: Sequence[str] = (), worlds: int = 40, seed:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from robot.progress import progress
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("configs", nargs="+")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
@@ -76,9 +78,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     print("| config | target found / visible frames | share | blobs elsewhere |")
     print("|---|---|---|---|")
-    for cfg in args.configs:
-        found, seen, others = evaluate(cfg, args.overrides, args.worlds, args.seed)
-        print(f"| {cfg} | {found} / {seen} | {found / seen if seen else 0:.2f} | {others} |", flush=True)
+    with progress(len(args.configs), "bench_colour_worlds", unit="config") as bar:
+        for cfg in args.configs:
+            found, seen, others = evaluate(cfg, args.overrides, args.worlds, args.seed)
+            bar.write(f"| {cfg} | {found} / {seen} | {found / seen if seen else 0:.2f} | {others} |", file=sys.stdout)
+            bar.update(1)
     return 0
 
 

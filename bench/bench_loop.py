@@ -263,6 +263,8 @@ def machine() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from robot.progress import progress
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", help="platform configs (default: every configs/*.yaml)")
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds per config")
@@ -274,10 +276,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"loop cost, {machine()}, {args.duration:.0f} s simulated per config\n")
     base = baselines()
     results, profiles = [], []
-    for config in configs:
-        prof = cProfile.Profile() if args.profile else None
-        results.append(measure(config, args.duration, seed=args.seed, profiler=prof))
-        profiles.append((config, prof))
+    with progress(len(configs), "bench_loop", unit="config") as bar:
+        for config in configs:
+            prof = cProfile.Profile() if args.profile else None
+            results.append(measure(config, args.duration, seed=args.seed, profiler=prof))
+            profiles.append((config, prof))
+            bar.update(1)
     print(report(results, base))
     for config, prof in profiles:
         if prof is None:

@@ -25,18 +25,22 @@ def measure(frames: int = 10, hfov: float = math.radians(60.0)) -> dict[str, flo
     from fakes.world import World
     from fakes.world_file import DEFAULT_WORLD, load_world
 
+    from robot.progress import progress
+
     world = World(load_world(DEFAULT_WORLD))
     figures: dict[str, float] = {}
-    for width, height in SIZES:
-        r = Renderer(world, width, height, hfov)
-        r.render(0.0)
-        for label, turn in (("moving", 0.01), ("still", 0.0)):
-            t0 = time.perf_counter()
-            for _ in range(frames):
-                world.head.pan += turn  # a moving camera redraws the whole room every frame
-                r.render(0.0)
-            figures[f"{width}x{height}_{label}"] = (time.perf_counter() - t0) / frames * 1e3
-        world.head.pan = 0.0
+    with progress(len(SIZES) * 2 * frames, "bench_render", unit="frame") as bar:
+        for width, height in SIZES:
+            r = Renderer(world, width, height, hfov)
+            r.render(0.0)
+            for label, turn in (("moving", 0.01), ("still", 0.0)):
+                t0 = time.perf_counter()
+                for _ in range(frames):
+                    world.head.pan += turn  # a moving camera redraws the whole room every frame
+                    r.render(0.0)
+                figures[f"{width}x{height}_{label}"] = (time.perf_counter() - t0) / frames * 1e3
+                bar.update(frames)  # outside the timed loop
+            world.head.pan = 0.0
     return figures
 
 

@@ -69,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
           "worlds lost > 3 s | never acquired | time factor, median | wall min |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     missed = 0
-    for cfg in configs:
+    for cfg in configs:  # robot scenarios draws its own bar per config
         t0 = time.monotonic()
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(args.json or tmp) / f"{Path(cfg).stem}.json"

@@ -282,6 +282,7 @@ def report(results: list[SimSpeed]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from bench.bench_loop import machine
+    from robot.progress import progress
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", help="platform configs (default: every configs/*.yaml)")
@@ -297,7 +298,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"simulation speed, {machine()}, {args.duration:.0f} s simulated per config, best of {args.repeat}, "
           f"load average {load:.1f} at the start\n")
     measure(configs[0], 0.5, split=False)  # warm-up: imports and first-use caches are not the simulator's speed
-    results = [measure(c, args.duration, args.seed, split=not args.no_split, repeat=args.repeat) for c in configs]
+    results = []
+    with progress(len(configs), "bench_sim", unit="config") as bar:
+        for c in configs:
+            results.append(measure(c, args.duration, args.seed, split=not args.no_split, repeat=args.repeat))
+            bar.update(1)
     print(report(results))
     if args.json:
         Path(args.json).write_text(json.dumps([{

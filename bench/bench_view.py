@@ -81,6 +81,8 @@ def run(args: list[str], tmp: Path, duration: float, browser: str = "") -> dict:
 
 
 def main() -> None:
+    from robot.progress import progress
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--repeat", type=int, default=1, help="runs of each case, interleaved; the median is shown")
@@ -93,16 +95,17 @@ def main() -> None:
                  ("--view, page open (headless Chromium on the same cores)", ["--view", "0"], "chromium"),
                  ("--record (png)", ["--record", str(tmp / "r.mcap")], ""),
                  ("--record-format jpeg", ["--record", str(tmp / "j.mcap"), "--record-format", "jpeg"], "")]
-        for _ in range(a.repeat):
-            for name, args, browser in cases:
-                if browser == "chromium" and not shutil.which("chromium"):
-                    continue
-                s = run(args, tmp, a.duration, browser)
-                size = ""
-                for flag in ("r.mcap", "j.mcap"):
-                    if any(flag in x for x in args):
-                        size = f"{(tmp / flag).stat().st_size / 1e6 / a.duration:.2f} MB/s"
-                results.setdefault(name, []).append((s["mean_tick_ms"], s["worst_tick_ms"], s["ticks"], size))
+        todo = [c for c in cases if c[2] != "chromium" or shutil.which("chromium")]
+        with progress(a.repeat * len(todo), "bench_view", unit="run") as bar:
+            for _ in range(a.repeat):
+                for name, args, browser in todo:
+                    s = run(args, tmp, a.duration, browser)
+                    size = ""
+                    for flag in ("r.mcap", "j.mcap"):
+                        if any(flag in x for x in args):
+                            size = f"{(tmp / flag).stat().st_size / 1e6 / a.duration:.2f} MB/s"
+                    results.setdefault(name, []).append((s["mean_tick_ms"], s["worst_tick_ms"], s["ticks"], size))
+                    bar.update(1)
     rows = []
     for name, runs in results.items():
         runs.sort()

@@ -327,6 +327,8 @@ def machine() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from robot.progress import progress
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", help="platform configs (default: every configs/*.yaml)")
     ap.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per config")
@@ -350,17 +352,20 @@ def main(argv: list[str] | None = None) -> int:
     configs = args.configs or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "configs").glob("*.yaml"))
     print(f"endurance, {machine()}\n")
     results, failed = [], False
-    for config in configs:
-        r = run_child(config, args)
-        results.append(r)
-        bad = verdict(r)
-        failed |= bool(bad)
-        print(f"{config}: {'ok' if not bad else '; '.join(bad)}", flush=True)
-        for gap in following_gaps(r):
-            print(f"  followed only {gap['follow_share'] * 100:.0f} % of {gap['from_s']:.0f}-{gap['to_s']:.0f} s; "
-                  f"changes: {gap['changes']}")
-        if r["grown_types"]:
-            print(f"  objects grown since warm-up: {r['grown_types']}; lists: {r['list_sizes']}")
+    with progress(len(configs), "endurance", unit="config") as bar:
+        for config in configs:
+            r = run_child(config, args)
+            results.append(r)
+            bad = verdict(r)
+            failed |= bool(bad)
+            lines = [f"{config}: {'ok' if not bad else '; '.join(bad)}"]
+            for gap in following_gaps(r):
+                lines.append(f"  followed only {gap['follow_share'] * 100:.0f} % of {gap['from_s']:.0f}-"
+                             f"{gap['to_s']:.0f} s; changes: {gap['changes']}")
+            if r["grown_types"]:
+                lines.append(f"  objects grown since warm-up: {r['grown_types']}; lists: {r['list_sizes']}")
+            bar.write("\n".join(lines), file=sys.stdout)
+            bar.update(1)
     print("\n" + HEADER)
     for r in results:
         print(format_row(r))

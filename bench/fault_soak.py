@@ -531,6 +531,8 @@ def format_kinds(r: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from robot.progress import progress
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("configs", nargs="*", help="platform configs (default: every configs/*.yaml)")
     ap.add_argument("--duration", type=float, default=3600.0, help="simulated seconds per config")
@@ -553,16 +555,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.json:
             Path(args.json + ".partial").write_text(json.dumps(results + [partial], indent=1) + "\n")
 
-    for config in configs:
-        r = soak(config, args.duration, args.seed, kinds, progress=lambda s: print(s, file=sys.stderr, flush=True),
-                 checkpoint=checkpoint, wall_limit=args.wall_limit)
-        results.append(r)
-        bad = verdict(r)
-        failed |= bool(bad)
-        print(f"{config}: {'ok' if not bad else '; '.join(bad)}", flush=True)
-        print(format_kinds(r), flush=True)
-        if args.json:  # after every platform, so a long run keeps what it has
-            Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
+    with progress(len(configs), "fault_soak", unit="config") as bar:
+        for config in configs:
+            r = soak(config, args.duration, args.seed, kinds, progress=lambda s: bar.write(s, file=sys.stderr),
+                     checkpoint=checkpoint, wall_limit=args.wall_limit)
+            results.append(r)
+            bad = verdict(r)
+            failed |= bool(bad)
+            bar.write(f"{config}: {'ok' if not bad else '; '.join(bad)}\n{format_kinds(r)}", file=sys.stdout)
+            bar.update(1)
+            if args.json:  # after every platform, so a long run keeps what it has
+                Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
     print("\n" + HEADER)
     for r in results:
         print(format_row(r))

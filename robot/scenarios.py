@@ -283,6 +283,7 @@ def scenarios(config: str | None, overrides: list[str], n: int, seed: int, durat
               json_file: str | None = None, keep_worlds: str | None = None, out: Any = None) -> int:
     """Run N drawn worlds; print the table (and write the JSON). Exit 0, or 1 when a run ended in an error."""
     from robot.config import load_config, resolve_config_path
+    from robot.progress import progress
 
     out = out or sys.stdout
     if n < 1:
@@ -295,11 +296,18 @@ def scenarios(config: str | None, overrides: list[str], n: int, seed: int, durat
     if keep_worlds:
         Path(keep_worlds).mkdir(parents=True, exist_ok=True)
     work = [(path, list(overrides), seed + i, duration, keep_worlds) for i in range(n)]
-    if jobs == 1 or n == 1:
-        rows = [_run_one(j) for j in work]
-    else:
-        with multiprocessing.get_context("spawn").Pool(min(jobs, n)) as pool:
-            rows = pool.map(_run_one, work, chunksize=1)
+    rows: list[dict[str, Any]] = []
+    with progress(n, "robot scenarios", unit="world") as bar:
+        if jobs == 1 or n == 1:
+            for j in work:
+                rows.append(_run_one(j))
+                bar.update(1)
+        else:
+            with multiprocessing.get_context("spawn").Pool(min(jobs, n)) as pool:
+                for row in pool.imap_unordered(_run_one, work, chunksize=1):  # the bar moves as each world ends
+                    rows.append(row)
+                    bar.update(1)
+    rows.sort(key=lambda r: r["seed"])
     report: dict[str, Any] = {
         "config": path, "platform": cfg.name, "seed": seed, "worlds": n, "duration_s": duration,
         "metrics": distribution(rows),

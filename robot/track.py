@@ -33,6 +33,7 @@ import numpy as np
 from core.errors import ConfigError
 from core.schema import apply_overrides, load, read_yaml
 from core.types import Intrinsics
+from robot.progress import progress
 from vision.config import PerceptionConfig
 from vision.types import Percept, Rect
 
@@ -110,25 +111,27 @@ def _numeric_key(p: Path) -> tuple:
     return tuple(int(t) if t.isdigit() else t for t in re.split(r"(\d+)", p.name))
 
 
-def open_source(source: str, fps: float | None) -> tuple[Iterator[np.ndarray], float]:
-    """Frames (BGR) in source order and the frame rate (Hz)."""
+def open_source(source: str, fps: float | None) -> tuple[Iterator[np.ndarray], float, int | None]:
+    """Frames (BGR) in source order, the frame rate (Hz), and how many frames there are (None: unknown, a camera)."""
     if source.isdigit():
         cap = cv2.VideoCapture(int(source))
         if not cap.isOpened():
             raise ConfigError(f"camera {source}: cannot open it; check it is plugged in and not in use")
-        return _capture_frames(cap, source), fps or cap.get(cv2.CAP_PROP_FPS) or 30.0
+        return _capture_frames(cap, source), fps or cap.get(cv2.CAP_PROP_FPS) or 30.0, None
     path = Path(source)
     if path.is_dir():
         files = sorted((p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES), key=_numeric_key)
         if not files:
             raise ConfigError(f"{source}: no images ({', '.join(sorted(IMAGE_SUFFIXES))}) in this folder")
-        return _folder_frames(files), fps or 30.0
+        return _folder_frames(files), fps or 30.0, len(files)
     if not path.exists():
         raise ConfigError(f"{source}: no such file or folder (expected a video, a folder of images, or a camera index)")
     cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         raise ConfigError(f"{source}: OpenCV cannot read this as a video")
-    return _capture_frames(cap, source), fps or cap.get(cv2.CAP_PROP_FPS) or 30.0
+    count = cap.get(cv2.CAP_PROP_FRAME_COUNT)  # the container's own count: 0 or junk for some streams
+    total = int(count) if math.isfinite(count) and count >= 1 else None
+    return _capture_frames(cap, source), fps or cap.get(cv2.CAP_PROP_FPS) or 30.0, total
 
 
 def _capture_frames(cap: cv2.VideoCapture, name: str) -> Iterator[np.ndarray]:
@@ -227,7 +230,9 @@ def run(args: argparse.Namespace) -> int:
     """Track SOURCE and write the CSV; returns the exit code (0 done, 2 for a usage problem)."""
     cfg = load_perception(args)
     init = parse_box(args.init) if args.init else None
-    frames, fps = open_source(args.source, args.fps)
+    frames, fps, total = open_source(args.source, args.fps)
+    if args.max_frames is not None:
+        total = min(total, args.max_frames) if total is not None else args.max_frames
     if not (fps > 0 and math.isfinite(fps)):
         fps = 30.0
     out: TextIO = sys.stdout if args.out == "-" else open(args.out, "w", newline="")
@@ -238,25 +243,27 @@ def run(args: argparse.Namespace) -> int:
     try:
         rows = csv.writer(out)
         rows.writerow(COLUMNS)
-        for n, image in enumerate(frames):
-            if args.max_frames is not None and n >= args.max_frames:
-                break
-            t = n / fps
-            if pipe is None:
-                pipe = make_pipeline(cfg, image, init, args.hfov, t)
-            t0 = time.perf_counter()
-            percept = pipe.process(image, t, seq=n)
-            steps.append(time.perf_counter() - t0)
-            lost += is_lost(percept, cfg.model.lost)
-            write_rows(rows, n, percept)
-            done += 1
-            if args.annotate:
-                if writer_video is None:
-                    h, w = image.shape[:2]
-                    writer_video = cv2.VideoWriter(args.annotate, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
-                    if not writer_video.isOpened():
-                        raise ConfigError(f"--annotate {args.annotate}: OpenCV cannot write an mp4 video there")
-                writer_video.write(draw(image, percept))
+        with progress(total, "robot track", unit="frame") as bar:
+            for n, image in enumerate(frames):
+                if args.max_frames is not None and n >= args.max_frames:
+                    break
+                t = n / fps
+                if pipe is None:
+                    pipe = make_pipeline(cfg, image, init, args.hfov, t)
+                t0 = time.perf_counter()
+                percept = pipe.process(image, t, seq=n)
+                steps.append(time.perf_counter() - t0)
+                lost += is_lost(percept, cfg.model.lost)
+                write_rows(rows, n, percept)
+                done += 1
+                bar.update(1)
+                if args.annotate:
+                    if writer_video is None:
+                        h, w = image.shape[:2]
+                        writer_video = cv2.VideoWriter(args.annotate, cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+                        if not writer_video.isOpened():
+                            raise ConfigError(f"--annotate {args.annotate}: OpenCV cannot write an mp4 video there")
+                    writer_video.write(draw(image, percept))
         if pipe is None:
             raise ConfigError(f"{args.source}: no frames could be read")
     finally:
