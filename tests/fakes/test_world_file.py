@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import pytest
@@ -138,9 +139,10 @@ def _all_schema_classes():
 
 
 def test_every_key_is_documented():
-    doc = (ROOT / "docs" / "readme" / "worlds.md").read_text()
+    doc = (ROOT / "docs" / "readme" / "worlds.md").read_text() + (ROOT / "docs" / "reference" / "world.md").read_text()
+    documented = {key.rsplit(".", 1)[-1] for key in re.findall(r"`([\w.\[\]]+)`", doc)}  # `room.floor.tile` -> tile
     missing = [f"{cls.__name__}.{f.name}" for cls in _all_schema_classes() for f in dataclasses.fields(cls)
-               if f"`{f.name}`" not in doc]
+               if f.name not in documented]
     assert not missing, missing
 
 
