@@ -1,7 +1,7 @@
 """Every `$ robot ...` sample in the README and docs/ is run and its shown output compared with the real one.
 
 The convention is in tests/doc_samples.py and docs/readme/writing-docs.md.
-Samples that run the whole robot closed loop are marked slow.
+Running the samples (CLI runs in subprocesses) is marked slow; checking the convention is not.
 """
 
 from __future__ import annotations
@@ -17,12 +17,10 @@ from robot.cli import build_parser
 from tests.doc_samples import ROOT, Sample, matches, parse_console, samples, sh_commands
 
 ROBOT = Path(sys.executable).parent / "robot"
-CLOSED_LOOP = {"run", "scenarios", "drive", "replay"}  # commands that run the whole robot in a simulated world
 
 
 def _param(s: Sample):
-    slow = any(c.argv[1:2] and c.argv[1] in CLOSED_LOOP for c in s.commands)
-    return pytest.param(s, id=s.id, marks=[pytest.mark.slow] if slow else [])
+    return pytest.param(s, id=s.id, marks=[pytest.mark.slow])  # every sample is a CLI run in a subprocess
 
 
 SAMPLES = samples()

@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from behaviours.types import Command
 from core.types import BaseState
 from robot.cli import main
@@ -34,6 +36,7 @@ def _wait_for(proc: subprocess.Popen, text: str, timeout: float) -> str:
     return seen
 
 
+@pytest.mark.slow  # robot run of the whole robot in a subprocess
 def test_ctrl_c_stops_the_base_then_prints_the_summary(tmp_path: Path) -> None:
     exe = Path(sys.executable).with_name("robot")
     proc = subprocess.Popen([str(exe), "run", "--realtime", "--duration", "120", "--log-level", "INFO"],

@@ -160,6 +160,7 @@ def _trajectory(tmp_path: Path, seed: int) -> list[tuple[float, float, float]]:
     return out
 
 
+@pytest.mark.slow  # two whole-robot closed-loop runs
 def test_same_seed_same_trajectory_to_the_bit(tmp_path: Path) -> None:
     a = _trajectory(tmp_path, 3)
     b = _trajectory(tmp_path, 3)

@@ -16,6 +16,7 @@ from robot.cli import main  # noqa: E402
 from robot.plot import series  # noqa: E402
 
 
+@pytest.mark.slow  # a whole run recorded, then plotted
 def test_plot_of_a_recorded_run(tmp_path: Path, capsys) -> None:
     rec = tmp_path / "run.mcap"
     assert main(["run", "--duration", "2", "--no-status", "--record", str(rec)]) == 0

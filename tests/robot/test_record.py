@@ -54,6 +54,7 @@ def test_a_recorded_run_opens_indexed_with_foxglove_schemas(tmp_path: Path) -> N
     assert changes[0]["from"] == "search" and changes[0]["reason"]
 
 
+@pytest.mark.slow  # robot run of the whole robot in a subprocess
 def test_a_recording_killed_mid_run_reads_up_to_its_last_chunk(tmp_path: Path) -> None:
     out = tmp_path / "killed.mcap"
     exe = Path(sys.executable).with_name("robot")

@@ -19,6 +19,7 @@ def recording(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow  # a whole run recorded, then replayed
 def test_replay_of_an_unchanged_robot_matches_every_tick(recording: Path, tmp_path: Path, capsys) -> None:
     js = tmp_path / "replay.json"
     assert main(["replay", str(recording), "--summary-json", str(js)]) == 0
@@ -29,6 +30,7 @@ def test_replay_of_an_unchanged_robot_matches_every_tick(recording: Path, tmp_pa
     assert "identical on every tick" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a whole run recorded, then replayed
 def test_a_changed_behaviour_parameter_reports_the_first_differing_tick(recording: Path, tmp_path: Path,
                                                                         capsys) -> None:
     js = tmp_path / "replay.json"
@@ -49,6 +51,7 @@ def test_replay_names_a_file_that_is_not_a_recording(tmp_path: Path, capsys) -> 
     assert str(bad) in capsys.readouterr().err
 
 
+@pytest.mark.slow  # a whole run recorded, then replayed
 def test_an_rgbd_robot_replays_exactly_with_its_recorded_depth(tmp_path: Path) -> None:
     """The Kobuki ranges its target from the depth image: replay needs the depth, bit for bit."""
     rec = tmp_path / "kobuki.mcap"

@@ -155,6 +155,7 @@ def test_each_open_device_is_stopped_and_closed_once_and_dropped_when_gone(tmp_p
     assert ref() is None and key not in safety_net._devices
 
 
+@pytest.mark.slow  # robot run of the whole robot in a subprocess
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, "signal"), (signal.SIGINT, "interrupted")])
 def test_robot_run_stops_first_on_a_signal_and_reports_it(sig: int, code: str, tmp_path: Path) -> None:
     summary = tmp_path / "summary.json"
