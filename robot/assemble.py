@@ -23,6 +23,7 @@ from drivers.interfaces import Device, DriveBase, FrameSource, PanTilt
 from drivers.pty_pair import PtyPair
 from core.types import DriveLimits, Intrinsics, PanTiltLimits
 from robot.config import RobotConfig
+from robot.extras import missing_extra
 from robot.loop import Loop, LoopLimits
 from robot.sim import SimRunner, WallClock
 
@@ -50,12 +51,22 @@ FAKE_FIRMWARE = {
 }
 
 
-def import_object(ref: str) -> Any:
+def import_object(ref: str, key: str = "") -> Any:
+    """`module:Name`, imported now; a missing optional library is one message naming `key` and the extra.
+
+    `key` is the config setting that chose the module (`base.type: mavlink-pwm`),
+    so the message says what asked for the library and how to get it.
+    """
     module, _, name = ref.partition(":")
     try:
         return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as exc:
+    except ImportError as exc:
+        message = missing_extra(key or ref, exc)
+        if message:
+            raise RobotError(message) from None
         raise RobotError(f"cannot load {ref} ({exc}); is the package installed with its extras?") from exc
+    except AttributeError as exc:
+        raise RobotError(f"cannot load {ref} ({exc})") from exc
 
 
 @dataclass
@@ -128,7 +139,7 @@ def build_world(cfg: RobotConfig, world_file: str | Path | None, seed: int | Non
     from fakes.world import World
     from fakes.world_file import load_world
 
-    spec = load_world(world_file or cfg.world_path())
+    spec = load_world(cfg.world_path(world_file))
     body = DiffDriveBody()
     if cfg.base.type == "sim":
         b = cfg.base
@@ -215,8 +226,9 @@ def _byte_fake(kind: str, dev_cfg: Any, clock: Clock, world: Any, runner: SimRun
     from drivers.runner import lockstep
     from fakes.runner import LockstepLink
 
-    make_fake = import_object(FAKE_FIRMWARE[dev_cfg.type])
-    driver_cls = import_object(table[dev_cfg.type])
+    key = f"{kind}.type: {dev_cfg.type}"
+    driver_cls = import_object(table[dev_cfg.type], key)
+    make_fake = import_object(FAKE_FIRMWARE[dev_cfg.type], f"{key} with fake: true")
     pair = PtyPair()
     link = LockstepLink(make_fake(world, dev_cfg), pair)
     runner.add_link(link, pair, device=kind)
@@ -240,7 +252,7 @@ def _build_base(cfg: RobotConfig, clock: Clock, world: Any, runner: SimRunner | 
         return dev
     if getattr(b, "fake", False):
         return _byte_fake("base", b, clock, world, runner, BASE_DRIVERS)
-    return import_object(BASE_DRIVERS[b.type])(b, clock)
+    return import_object(BASE_DRIVERS[b.type], f"base.type: {b.type}")(b, clock)
 
 
 def _build_camera(cfg: RobotConfig, clock: Clock, world: Any, runner: SimRunner | None) -> FrameSource:
@@ -252,7 +264,7 @@ def _build_camera(cfg: RobotConfig, clock: Clock, world: Any, runner: SimRunner 
                         name=f"camera ({c.type}{', fake' if c.type != 'sim' else ''})")
         runner.add_device(dev)
         return dev
-    return import_object(CAMERA_DRIVERS[c.type])(c, clock)
+    return import_object(CAMERA_DRIVERS[c.type], f"camera.type: {c.type}")(c, clock)
 
 
 def _build_pantilt(cfg: RobotConfig, clock: Clock, world: Any, runner: SimRunner | None) -> PanTilt | None:
@@ -269,4 +281,4 @@ def _build_pantilt(cfg: RobotConfig, clock: Clock, world: Any, runner: SimRunner
         return dev
     if getattr(p, "fake", False):
         return _byte_fake("pantilt", p, clock, world, runner, PANTILT_DRIVERS)
-    return import_object(PANTILT_DRIVERS[p.type])(p, clock)
+    return import_object(PANTILT_DRIVERS[p.type], f"pantilt.type: {p.type}")(p, clock)

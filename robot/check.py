@@ -49,9 +49,17 @@ def check(path: str | None, overrides: list[str], open_devices: bool = True, out
     """
     out = out or sys.stdout
     cfg = load_config(path, overrides)
+    world = None
+    if cfg.simulated:  # a world that cannot be found or read makes the config unusable in simulation
+        from fakes.world_file import load_world
+
+        world = cfg.world_path()
+        load_world(world)
     data = dump(cfg)
     data.pop("source", None)
     print(f"# {cfg.source}: valid", file=out)
+    if world is not None:
+        print(f"# world (sim.world): {world}", file=out)
     print(yaml.safe_dump(data, sort_keys=False).rstrip(), file=out)
     if not open_devices:
         return 0

@@ -1,9 +1,14 @@
-"""The `robot` command: run, scenarios, check, drive, fake, track, colours, states, tune, replay, snapshot, plot, teleop.
+"""The `robot` command: run, scenarios, check, init, fake, track, colours, states, tune, drive, replay, snapshot, plot, teleop.
 
 Every command takes --set path.to.key=value (repeatable, validated like the
 file), --log-level and --log-file. Errors a user can fix (a bad config, a
-missing port) are printed as one clear message, without a traceback, and
-exit with status 2.
+missing port, a missing extra) are printed as one clear message, without a
+traceback, and exit with status 2.
+
+Start-up is kept short (docs/readme/cli.md): this module imports no numpy,
+OpenCV, pymavlink or fakes, and each subcommand's options are declared only
+when that subcommand is chosen, so `robot --help` and `robot fake visca
+--help` answer in well under 0.3 s.
 """
 
 from __future__ import annotations
@@ -16,12 +21,16 @@ import os
 import signal
 import sys
 import threading
-from typing import Sequence
+from functools import partial
+from typing import Any, Callable, Sequence
 
 from core.errors import ConfigError, RobotError
 from robot.cli_args import bound_numbers, check_outputs
+from robot.extras import missing_extra
 
 log = logging.getLogger("robot")
+
+DISTRIBUTION = "robot-follow"  # pyproject's project.name, for --version
 
 # `robot fake NAME`: module providing add_arguments(parser) and make_server(args)
 FAKE_SERVERS = {
@@ -40,13 +49,83 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-file", default=None, help="write the log here instead of standard error")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="robot", description="Find, centre and follow a target with a camera.")
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+class _Subcommands(argparse._SubParsersAction):
+    """Subcommands whose options are declared only when that subcommand is chosen.
 
-    r = sub.add_parser("run", help="run a robot (default: the simulated robot in configs/sim.yaml)")
+    Declaring `robot fake visca`'s options means importing its fake, and
+    `robot track`'s used to import OpenCV: doing that for every subcommand on
+    every start made `robot --help` take seconds. Each subcommand parser
+    carries its declaration as `_pending` until it is needed.
+    """
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        chosen = self._name_parser_map.get(values[0])
+        if chosen is not None:
+            complete(chosen)
+        super().__call__(parser, namespace, values, option_string)
+
+
+class RobotParser(argparse.ArgumentParser):
+    """An ArgumentParser whose subparsers are `_Subcommands` (subparsers of subparsers too)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", "parsers", _Subcommands)
+
+
+def complete(parser: argparse.ArgumentParser) -> None:
+    """Declare a lazily declared subcommand's options now (once), with checked number types."""
+    pending = parser.__dict__.pop("_pending", None)
+    if pending is not None:
+        declare, command = pending
+        declare(parser)
+        bound_numbers(parser, command)
+
+
+def complete_all(parser: argparse.ArgumentParser) -> None:
+    """Declare every subcommand's options, recursively (for documentation and its tests)."""
+    complete(parser)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                complete_all(sub)
+
+
+def _subcommand(sub: Any, name: str, help: str, declare: Callable[[argparse.ArgumentParser], None],
+                command: str | None = None) -> argparse.ArgumentParser:
+    p = sub.add_parser(name, help=help)
+    p._pending = (declare, command or name)
+    return p
+
+
+class _Version(argparse.Action):
+    """`--version`: the installed distribution's version, looked up only when asked for."""
+
+    def __init__(self, option_strings: list[str], dest: str = argparse.SUPPRESS, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="print the program's version and exit")
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
+        print(f"robot {package_version()}")
+        parser.exit(0)
+
+
+def package_version() -> str:
+    """The installed distribution's version (pyproject's `version`), or a note that it is not installed."""
+    from importlib import metadata
+
+    try:
+        return metadata.version(DISTRIBUTION)
+    except metadata.PackageNotFoundError:
+        return "(not installed: pip install -e . in the checkout)"
+
+
+def _run_args(r: argparse.ArgumentParser) -> None:
     r.add_argument("config", nargs="?", default=None, help="platform config file (default configs/sim.yaml)")
-    r.add_argument("--world", default=None, help="world file for the simulation (default: the config's sim.world)")
+    r.add_argument("--world", default=None, help="world file for the simulation (default: the config's sim.world; "
+                                                 "found as sim.world is, see docs/readme/cli.md)")
     r.add_argument("--seed", type=int, default=None, help="random seed of the simulated world")
     r.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     r.add_argument("--summary-json", default=None, metavar="FILE", help="also write the summary as JSON here")
@@ -60,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="serve the live operator page (127.0.0.1 unless a host is given; then a token is required)")
     _common(r)
 
-    sc = sub.add_parser("scenarios", help="run the robot in N randomly drawn worlds and print the figures' spread")
+
+def _scenarios_args(sc: argparse.ArgumentParser) -> None:
     sc.add_argument("config", nargs="?", default=None, help="platform config file (default configs/sim.yaml)")
     sc.add_argument("--random", type=int, required=True, metavar="N", help="how many worlds to draw")
     sc.add_argument("--seed", type=int, default=1, help="world i is drawn from seed S + i (default 1)")
@@ -70,50 +150,65 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--keep-worlds", default=None, metavar="DIR", help="write each drawn world file here")
     _common(sc)
 
-    c = sub.add_parser("check", help="validate a config and print it resolved; open each device and show it")
+
+def _check_args(c: argparse.ArgumentParser) -> None:
     c.add_argument("config", nargs="?", default=None)
     c.add_argument("--no-open", action="store_true", help="only validate the file, do not open devices")
     _common(c)
 
-    f = sub.add_parser("fake", help="serve a byte-level fake device on a pty, TCP or UDP port")
+
+def _init_args(i: argparse.ArgumentParser) -> None:
+    from robot.init import PLATFORMS
+
+    i.add_argument("name", help="the new config: NAME.yaml is written (NAME itself if it ends in .yaml)")
+    i.add_argument("--platform", required=True, choices=sorted(PLATFORMS),
+                   help="the shipped config to start from: " + ", ".join(f"{k} ({v})" for k, v in PLATFORMS.items()))
+    _common(i)
+
+
+def _fake_args(f: argparse.ArgumentParser) -> None:
     f.set_defaults(overrides=[], log_level="WARNING", log_file=None)
     fsub = f.add_subparsers(dest="device", metavar="DEVICE")
     for name, module in FAKE_SERVERS.items():
-        fp = fsub.add_parser(name, help=f"fake {name} device")
-        try:
-            importlib.import_module(module).add_arguments(fp)
-        except ImportError:
-            fp.set_defaults(_unavailable=module)
-        _common(fp)
+        _subcommand(fsub, name, f"fake {name} device", partial(_fake_device_args, module), "fake")
 
+
+def _fake_device_args(module: str, fp: argparse.ArgumentParser) -> None:
     try:
-        from robot import track
-        t = sub.add_parser("track", help="run the configured perception over recorded video, write a CSV")
-        track.add_arguments(t)
-        if not any(a.dest == "config" for a in t._actions):
-            t.add_argument("--config", default=None, help="platform config whose perception section is used")
-        _common(t)
+        importlib.import_module(module).add_arguments(fp)
     except ImportError:
-        pass
+        fp.set_defaults(_unavailable=module)
+    _common(fp)
 
-    co = sub.add_parser("colours", help="learn a colour class from a box in an image and print its config block")
+
+def _track_args(t: argparse.ArgumentParser) -> None:
+    from robot.track_args import add_arguments
+
+    add_arguments(t)
+    _common(t)
+
+
+def _colours_args(co: argparse.ArgumentParser) -> None:
     co.add_argument("image")
     co.add_argument("--box", required=True, help="x,y,w,h of the target in the image (pixels)")
     co.add_argument("--space", default="lab", choices=["rgb", "lab", "yuv", "hsv"])
     co.add_argument("--name", default="target")
     _common(co)
 
-    s = sub.add_parser("states", help="print the behaviour's state machine (text, dot, or png/svg with Graphviz)")
+
+def _states_args(s: argparse.ArgumentParser) -> None:
     s.add_argument("config", nargs="?", default=None)
     s.add_argument("--format", default="text", choices=["text", "dot", "png", "svg"])
     s.add_argument("--out", default=None, help="file for dot/png/svg output")
     _common(s)
 
-    tu = sub.add_parser("tune", help="model each control loop with python-control and print its margins")
-    tu.add_argument("config", nargs="?", default=None)
-    _common(tu)
 
-    d = sub.add_parser("drive", help="move the base a set distance or angle by odometry, gently")
+def _config_only_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", nargs="?", default=None)
+    _common(p)
+
+
+def _drive_args(d: argparse.ArgumentParser) -> None:
     d.add_argument("config", nargs="?", default=None)
     g = d.add_mutually_exclusive_group(required=True)
     g.add_argument("--forward", type=float, metavar="METRES")
@@ -123,7 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="move even when a declared obstacle sensor (ranger, sonar) has not reported")
     _common(d)
 
-    rp = sub.add_parser("replay", help="run perception and behaviour again on a recording; report where decisions differ")
+
+def _replay_args(rp: argparse.ArgumentParser) -> None:
     rp.add_argument("recording", help="an MCAP file written by robot run --record")
     rp.add_argument("--config", default=None, help="config to replay with (default: the one stored in the recording)")
     rp.add_argument("--summary-json", default=None, metavar="FILE", help="also write the result as JSON here")
@@ -131,25 +227,58 @@ def build_parser() -> argparse.ArgumentParser:
                     help="show the replay on the operator page, at the recorded pace")
     _common(rp)
 
-    sn = sub.add_parser("snapshot", help="save one frame from the configured camera (real or simulated)")
+
+def _snapshot_args(sn: argparse.ArgumentParser) -> None:
     sn.add_argument("config", nargs="?", default=None)
     sn.add_argument("--out", required=True, help="image file to write (.png, .jpg, ...)")
-    sn.add_argument("--world", default=None, help="world file for a simulated camera")
+    sn.add_argument("--world", default=None, help="world file for a simulated camera (found as sim.world is)")
     sn.add_argument("--seed", type=int, default=None)
     sn.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for a frame (default 5)")
     _common(sn)
 
-    pl = sub.add_parser("plot", help="draw distance, bearing, speed and state over time from a recording")
+
+def _plot_args(pl: argparse.ArgumentParser) -> None:
     pl.add_argument("recording", help="an MCAP file written by robot run --record")
     pl.add_argument("--out", required=True, help="image to write (.png, .svg or .pdf)")
     _common(pl)
 
-    te = sub.add_parser("teleop", help="drive the base with the arrow keys (dead-man: release stops), readings shown")
+
+def _teleop_args(te: argparse.ArgumentParser) -> None:
     te.add_argument("config", nargs="?", default=None)
     te.add_argument("--speed", type=float, default=None, help="forward/back speed, m/s (default 0.15)")
     te.add_argument("--turn", type=float, default=None, help="turn rate, deg/s (default 30)")
     te.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     _common(te)
+
+
+# name, help, options: in the order `robot --help` lists them
+COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None]]] = [
+    ("run", "run a robot (default: the simulated robot in configs/sim.yaml)", _run_args),
+    ("scenarios", "run the robot in N randomly drawn worlds and print the figures' spread", _scenarios_args),
+    ("check", "validate a config and print it resolved; open each device and show it", _check_args),
+    ("init", "write a new config from a platform's shipped one, ready to run where it is written", _init_args),
+    ("fake", "serve a byte-level fake device on a pty, TCP or UDP port", _fake_args),
+    ("track", "run the configured perception over recorded video, write a CSV", _track_args),
+    ("colours", "learn a colour class from a box in an image and print its config block", _colours_args),
+    ("states", "print the behaviour's state machine (text, dot, or png/svg with Graphviz)", _states_args),
+    ("tune", "model each control loop with python-control and print its margins (extra: tune)", _config_only_args),
+    ("drive", "move the base a set distance or angle by odometry, gently", _drive_args),
+    ("replay", "run perception and behaviour again on a recording; report where decisions differ", _replay_args),
+    ("snapshot", "save one frame from the configured camera (real or simulated)", _snapshot_args),
+    ("plot", "draw distance, bearing, speed and state over time from a recording", _plot_args),
+    ("teleop", "drive the base with the arrow keys (dead-man: release stops), readings shown", _teleop_args),
+]
+
+
+def build_parser(lazy: bool = False) -> argparse.ArgumentParser:
+    """The `robot` parser; `lazy` leaves each subcommand's options undeclared until it is chosen (what main uses)."""
+    ap = RobotParser(prog="robot", description="Find, centre and follow a target with a camera.")
+    ap.add_argument("--version", action=_Version)
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    for name, help, declare in COMMANDS:
+        _subcommand(sub, name, help, declare)
+    if not lazy:
+        complete_all(ap)
     return ap
 
 
@@ -183,8 +312,7 @@ def _quiet_stdout() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse, run one command; every error a user can fix is one line on stderr and exit status 2."""
-    ap = build_parser()
-    bound_numbers(ap)
+    ap = build_parser(lazy=True)
     try:  # argparse exits on a bad argument (status 2, its usage and one message); in-process callers get the status
         args = ap.parse_args(argv)
         if args.command is None:
@@ -222,9 +350,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
-    from robot.config import load_config
-
+    """Run the parsed command; each branch imports only what that command needs."""
     if args.command == "run":
+        from robot.config import load_config
         from robot.run import run
         cfg = load_config(args.config, args.overrides)
         code, _ = run(cfg, args.world, args.seed, args.duration, args.summary_json, args.realtime,
@@ -238,7 +366,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "check":
         from robot.check import check
         return check(args.config, args.overrides, open_devices=not args.no_open)
-    if args.command in ("fake", "colours") and args.overrides:
+    if args.command in ("fake", "colours", "init") and args.overrides:
         raise ConfigError(f"--set {args.overrides[0]}: `robot {args.command}` reads no config file, so there is "
                           "nothing to override; use its own options (robot " + args.command + " --help)")
     if args.command == "fake":
@@ -254,8 +382,17 @@ def _dispatch(args: argparse.Namespace) -> int:
         from robot.states import states
         return states(args.config, args.overrides, args.format, args.out)
     if args.command == "tune":
-        from robot.tune import tune
+        try:
+            from robot.tune import tune
+        except ImportError as exc:  # python-control is the `tune` extra
+            message = missing_extra("robot tune", exc)
+            if message is None:
+                raise
+            raise RobotError(message) from None
         return tune(args.config, args.overrides)
+    if args.command == "init":
+        from robot.init import init
+        return init(args.name, args.platform)
     if args.command == "drive":
         from robot.drive import drive
         return drive(args)

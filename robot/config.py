@@ -2,8 +2,8 @@
 
 Every device section names its driver by `type`; every real device can be
 switched to its fake with `fake: true`. Precedence: file < --set on the
-command line. Paths inside a config (the world file) are relative to the
-config file.
+command line. The world file named in a config (or by --world) is found
+next to the config first (robot/paths.py).
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from drivers.p2os.config import P2OSConfig
 from drivers.visca.config import ViscaConfig
 from core.errors import ConfigError
 from core.schema import apply_overrides, load, read_yaml, spec
+from robot.paths import resolve_world, shipped
 from vision.config import PerceptionConfig
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = "configs/sim.yaml"
 
 
@@ -117,7 +117,8 @@ class LoopConfig:
 class SimConfig:
     """How the simulation runs (used when any device is simulated or fake)."""
 
-    world: str = spec("../worlds/default.yaml", doc="world file, relative to this config file")
+    world: str = spec("../worlds/default.yaml", doc="world file: next to this config, in the current directory, "
+                      "else a shipped world of that name (docs/readme/cli.md)")
     seed: int | None = spec(None, ge=0, doc="random seed of the world (null: the world file's own `seed`; --seed overrides both)")
     step: float = spec(0.005, gt=0.0, le=0.1, unit="s", doc="simulated time per physics step")
     realtime: bool = spec(False, doc="pace the simulation to the wall clock")
@@ -165,11 +166,11 @@ class RobotConfig:
         return [name for name, d in (("base", self.base), ("camera", self.camera), ("pantilt", self.pantilt))
                 if getattr(d, "type", "") not in ("sim", "none") and not getattr(d, "fake", False)]
 
-    def world_path(self) -> Path:
-        p = Path(self.sim.world)
-        if not p.is_absolute() and self.source:
-            p = Path(self.source).parent / p
-        return p
+    def world_path(self, override: str | Path | None = None) -> Path:
+        """The world file: `override` (`--world`) or `sim.world`, found by robot/paths.py's one rule."""
+        if override:
+            return resolve_world(override, "--world", self.source or None)
+        return resolve_world(self.sim.world, "sim.world", self.source or None)
 
 
 def resolve_config_path(path: str | None) -> Path:
@@ -177,7 +178,7 @@ def resolve_config_path(path: str | None) -> Path:
     if path:
         return Path(path)
     here = Path.cwd() / DEFAULT_CONFIG
-    return here if here.exists() else REPO_ROOT / DEFAULT_CONFIG
+    return here if here.exists() else shipped("configs") / Path(DEFAULT_CONFIG).name
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> RobotConfig:

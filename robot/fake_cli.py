@@ -23,6 +23,8 @@ def serve(args: argparse.Namespace) -> int:
         server = importlib.import_module(FAKE_SERVERS[args.device]).make_server(args)
     except OSError as exc:
         raise _port_error(args.device, where, exc) from None
+    except ImportError as exc:
+        raise _missing_library(args.device, exc) from None
     done = threading.Event()
     old = {s: signal.signal(s, lambda *_: done.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -55,3 +57,10 @@ def _port_error(device: str, where: str, exc: OSError) -> RobotError:
     if exc.errno == errno.EACCES:
         return RobotError(f"robot fake {device}: {where}: permission denied; ports below 1024 need root, choose a higher one")
     return RobotError(f"robot fake {device}: cannot listen on {where}: {exc.strerror or exc}")
+
+
+def _missing_library(device: str, exc: ImportError) -> RobotError:
+    """A fake built on an optional library (the MAVLink board on pymavlink) names the extra that brings it."""
+    from robot.extras import missing_extra
+
+    return RobotError(missing_extra(f"robot fake {device}", exc) or f"robot fake {device}: cannot load the fake ({exc})")

@@ -171,7 +171,7 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
     if robot.runner is not None:
         extra["time_factor"] = round(extra["sim_time_s"] / wall, 2) if wall > 0 else None
         extra["seed"] = seed if seed is not None else (cfg.sim.seed if cfg.sim.seed is not None else spec.seed)
-        extra["world"] = str(world_file or cfg.world_path())
+        extra["world"] = str(cfg.world_path(world_file))
     summary = metrics.summary(loop.stats.ticks, loop.stats.overruns, extra)
     print(format_summary(summary), file=out)
     if summary_json:

@@ -18,6 +18,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from vision.config import KalmanConfig, WindowConfig
 from vision.predictive import INF, Track
@@ -29,18 +30,12 @@ log = logging.getLogger(__name__)
 # the track's area costs (ln 2 / 0.35)^2 = 3.9, as much as a 2-sigma position residual.
 AREA_LOG_SIGMA = 0.35
 
-try:  # python-control depends on scipy, so it is normally present
-    from scipy.optimize import linear_sum_assignment as _lsa
-except ImportError:  # pragma: no cover - exercised only without scipy
-    _lsa = None
-
-
 
 def assign(cost: np.ndarray) -> list[tuple[int, int]]:
     """Minimum-total-cost (row, column) pairs; INF entries are forbidden and never returned.
 
-    With scipy this is optimal (Hungarian); without it, a greedy cheapest-first
-    fallback (seed 003's scheme) keeps the program running.
+    Optimal (Hungarian, SciPy's linear_sum_assignment): seed 003's greedy
+    nearest-first hand-out swaps identities when two tracks compete for one blob.
     """
     cost = np.asarray(cost, dtype=float)
     if cost.size == 0:
@@ -50,20 +45,8 @@ def assign(cost: np.ndarray) -> list[tuple[int, int]]:
         return []
     # Forbidden pairs get a cost no allowed assignment set can reach, then are dropped.
     big = (np.abs(cost[finite]).max() + 1.0) * (min(cost.shape) + 1)
-    filled = np.where(finite, cost, big)
-    if _lsa is not None:
-        rows, cols = _lsa(filled)
-        pairs = list(zip(rows.tolist(), cols.tolist()))
-    else:
-        pairs = []
-        used_r: set[int] = set()
-        used_c: set[int] = set()
-        for flat in np.argsort(filled, axis=None):
-            r, c = divmod(int(flat), cost.shape[1])
-            if r not in used_r and c not in used_c:
-                pairs.append((r, c))
-                used_r.add(r)
-                used_c.add(c)
+    rows, cols = linear_sum_assignment(np.where(finite, cost, big))
+    pairs = zip(rows.tolist(), cols.tolist())
     return [(r, c) for r, c in pairs if finite[r, c]]
 
 

@@ -7,11 +7,14 @@ floor, stepped in real time, as a real base would be power-cycled.
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 import logging
 
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.kobuki.firmware import WHEEL_BASE, KobukiFakeOptions, KobukiFirmware
-from fakes.runner import RealTimeServer
+
+if TYPE_CHECKING:  # the server (ptys, sockets, pyserial) is imported when serving, not for `--help`
+    from fakes.runner import RealTimeServer
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +65,8 @@ class _Session:
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
     """A server with .address, .start(), .stop(); the CLI prints .address and waits for Ctrl-C."""
+    from fakes.runner import RealTimeServer
+
     options = KobukiFakeOptions(watchdog=args.watchdog or None, firmware_version=tuple(args.firmware),
                                 battery_voltage=args.battery)
     server = RealTimeServer(lambda: _Session(options), tcp=args.tcp, udp=args.udp, pty=bool(args.pty),

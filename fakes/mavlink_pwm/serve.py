@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import argparse
 import os
+from typing import TYPE_CHECKING
 
-from core.clock import RealClock
-from fakes.kinematics import EmptyWorld, WorldView
-from fakes.mavlink_pwm.board_config import read_key
-from fakes.mavlink_pwm.firmware import FakeBoardConfig, FakeRoverBoard, FakeSensor
-from fakes.runner import RealTimeServer
+if TYPE_CHECKING:  # the board is built on pymavlink: imported when served, not when `--help` lists the options
+    from fakes.kinematics import WorldView
+    from fakes.mavlink_pwm.firmware import FakeBoardConfig, FakeRoverBoard
+    from fakes.runner import RealTimeServer
 
 
 class SteppedBoard:
@@ -62,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def board_config(args: argparse.Namespace) -> FakeBoardConfig:
+    from fakes.mavlink_pwm.board_config import read_key
+    from fakes.mavlink_pwm.firmware import FakeBoardConfig, FakeSensor
+
     if args.signing_key_env and not os.environ.get(args.signing_key_env, "").strip():
         raise SystemExit(f"--signing-key-env: environment variable {args.signing_key_env} is not set")
     key = read_key(args.signing_key_file, args.signing_key_env)
@@ -74,6 +77,11 @@ def board_config(args: argparse.Namespace) -> FakeBoardConfig:
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
     """A RealTimeServer (.address, .start(), .stop()) serving a fresh board per TCP connection."""
+    from core.clock import RealClock
+    from fakes.kinematics import EmptyWorld
+    from fakes.mavlink_pwm.firmware import FakeRoverBoard
+    from fakes.runner import RealTimeServer
+
     cfg = board_config(args)
 
     def factory() -> SteppedBoard:

@@ -7,12 +7,15 @@ Standing alone there is no shared simulation, so each connection gets an
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 import logging
 
 from fakes.kinematics import DiffDriveBody, EmptyWorld
 from fakes.p2os.firmware import BAUD_BY_INDEX, FakeP2OSConfig, PioneerFirmware, make_fake
 from fakes.p2os.robots import ROBOT_TYPES
-from fakes.runner import RealTimeServer
+
+if TYPE_CHECKING:  # the server (ptys, sockets, pyserial) is imported when serving, not for `--help`
+    from fakes.runner import RealTimeServer
 
 log = logging.getLogger(__name__)
 
@@ -61,6 +64,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
     """A real-time server for the fake; `.address` is what a client opens (socket://... or a /dev/pts path)."""
+    from fakes.runner import RealTimeServer
+
     cfg = FakeP2OSConfig(name=args.name, subclass=args.subclass, baud=args.baud, battery=args.battery,
                          watchdog=args.watchdog, front_bumps=getattr(args, "front_bumps", 5),
                          rear_bumps=getattr(args, "rear_bumps", 5))

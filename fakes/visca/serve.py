@@ -11,13 +11,15 @@ command reads back what the previous one set).
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from fakes.kinematics import EmptyWorld
-from fakes.runner import RealTimeServer
 from fakes.visca.camera import FakeOptions
 from fakes.visca.firmware import make_fake
 from fakes.visca.models import FAKE_MODELS
 
+if TYPE_CHECKING:  # the server (ptys, sockets, pyserial) is imported when serving, not for `--help`
+    from fakes.runner import RealTimeServer
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def make_server(args: argparse.Namespace) -> RealTimeServer:
     """A ready-to-start server; `.address` says where to point the driver."""
+    from fakes.runner import RealTimeServer
+
     framing = "ip" if args.udp is not None else "serial"
     opts = FakeOptions(model=args.model, framing=framing, no_ack=getattr(args, "no_ack", False),
                        buffer_full=getattr(args, "buffer_full", 0))

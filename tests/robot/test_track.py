@@ -9,7 +9,7 @@ import pytest
 
 from bench.sequences import Ball, Scene
 from core.errors import ConfigError
-from robot import track
+from robot import track, track_args
 
 PERCEPTION = """\
 tracker: kalman
@@ -23,7 +23,7 @@ distance: {type: size, size_m: 0.2, measure: area}
 
 def parse(*argv):
     p = argparse.ArgumentParser()
-    track.add_arguments(p)
+    track_args.add_arguments(p)
     p.add_argument("--set", dest="overrides", action="append", default=[])
     return p.parse_args(list(argv))
 

@@ -52,12 +52,6 @@ def test_optimal_beats_greedy_nearest_first():
     assert sorted(assign(cost)) == [(0, 1), (1, 0)]
 
 
-def test_greedy_fallback_without_scipy(monkeypatch):
-    monkeypatch.setattr(kalman, "_lsa", None)
-    pairs = assign(np.array([[1.0, math.inf], [math.inf, 2.0]]))
-    assert sorted(pairs) == [(0, 0), (1, 1)]
-
-
 def test_empty_and_all_gated():
     assert assign(np.zeros((0, 3))) == []
     assert assign(np.full((2, 2), math.inf)) == []

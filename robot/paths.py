@@ -1,0 +1,63 @@
+"""Where files named in a config or on the command line are found: the shipped configs and worlds, and a world path.
+
+A config copied out of the checkout (`cp configs/pioneer.yaml ~/myrobot.yaml`)
+still says `sim.world: ../worlds/default.yaml`, and `--world` used to be
+relative to the current directory while `--set sim.world=` was relative to
+the config. One rule now serves both keys (docs/readme/cli.md):
+
+1. an absolute path is used as it is;
+2. a relative path is looked for next to the config file,
+3. then in the current directory,
+4. then, when it is a bare file name or a path inside a `worlds` folder
+   (`default.yaml`, `worlds/occlusion.yaml`, `../worlds/default.yaml`), in
+   the package's own worlds/ (package data, so an installed copy has them).
+
+A world found nowhere is a ConfigError naming the key (`sim.world` or
+`--world`) and every path tried.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from core.errors import ConfigError
+
+
+def shipped(package: str) -> Path:
+    """The folder of a data package shipped with the program: "worlds" or "configs"."""
+    return Path(str(resources.files(package)))
+
+
+def world_candidates(value: str | Path, config_source: str | Path | None = None) -> list[Path]:
+    """Every place the rule above looks for the world `value`, in order, without repeats."""
+    p = Path(value).expanduser()
+    if p.is_absolute():
+        return [p]
+    tried: list[Path] = []
+    if config_source:
+        tried.append(Path(config_source).parent / p)
+    tried.append(Path.cwd() / p)
+    if p.parent.name in ("", "worlds"):
+        tried.append(shipped("worlds") / p.name)
+    out: list[Path] = []
+    for t in tried:
+        if not any(_same(t, o) for o in out):
+            out.append(t)
+    return out
+
+
+def resolve_world(value: str | Path, key: str, config_source: str | Path | None = None) -> Path:
+    """The first existing file among `world_candidates`; else a ConfigError naming `key` and the paths tried."""
+    tried = world_candidates(value, config_source)
+    for t in tried:
+        if t.is_file():
+            return t
+    where = "; ".join(str(t) for t in tried)
+    raise ConfigError(f"{key}: world file {str(value)!r} not found (tried {where}); expected an existing world "
+                      "file: absolute, next to the config, in the current directory, or a shipped world's name "
+                      "(default.yaml)", str(config_source) if config_source else None)
+
+
+def _same(a: Path, b: Path) -> bool:
+    return a.resolve() == b.resolve()
