@@ -31,6 +31,7 @@ nav:
       - Platforms: readme/platforms.md
   - Using it:
       - Commands: readme/commands.md
+      - New configs, world paths, extras, start-up: readme/cli.md
       - The run summary: readme/summary.md
       - Operator tools: readme/operator.md
       - Randomised scenarios: readme/scenarios.md

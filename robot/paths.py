@@ -18,6 +18,7 @@ A world found nowhere is a ConfigError naming the key (`sim.world` or
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -52,7 +53,8 @@ def resolve_world(value: str | Path, key: str, config_source: str | Path | None 
     tried = world_candidates(value, config_source)
     for t in tried:
         if t.is_file():
-            return t
+            tidy = Path(os.path.normpath(t))  # configs/../worlds/x.yaml -> worlds/x.yaml, if that is the same file
+            return tidy if tidy.is_file() and tidy.samefile(t) else t
     where = "; ".join(str(t) for t in tried)
     raise ConfigError(f"{key}: world file {str(value)!r} not found (tried {where}); expected an existing world "
                       "file: absolute, next to the config, in the current directory, or a shipped world's name "

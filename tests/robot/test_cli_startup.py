@@ -128,6 +128,7 @@ def test_the_fake_board_without_pymavlink_names_the_extra() -> None:
     assert code == 2 and "robot fake mavlink-pwm needs the `mavlink` extra" in err and "Traceback" not in err
 
 
+@pytest.mark.slow  # robot run of the whole robot in a subprocess
 def test_the_core_runs_and_checks_without_either_extra() -> None:
     code, out, err, modules = robot(["run", "--duration", "1", "--no-status"], blocked=("pymavlink", "control"))
     assert code == 0, err

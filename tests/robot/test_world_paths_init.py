@@ -87,6 +87,7 @@ def test_check_no_open_refuses_a_simulated_config_whose_world_is_missing(tmp_pat
     assert f"# world (sim.world): {shipped('worlds') / 'default.yaml'}" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # robot run of the whole robot (Pioneer fakes) in a subprocess
 def test_a_copied_config_runs_in_simulation_from_any_directory(tmp_path) -> None:
     elsewhere = tmp_path / "home"
     elsewhere.mkdir()
@@ -133,6 +134,7 @@ def test_init_names_that_are_not_plain_yaml_words_are_quoted() -> None:
         assert yaml.safe_load(text)["name"] == name
 
 
+@pytest.mark.slow  # a build of the package, then the whole robot in a subprocess
 def test_init_then_check_and_a_fake_run_from_an_installed_copy(tmp_path) -> None:
     """Built as a wheel lays it out (setuptools' build_py: packages and package data only), run without the checkout."""
     from setuptools.config.pyprojecttoml import apply_configuration
