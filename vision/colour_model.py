@@ -40,6 +40,18 @@ def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return h / max(1.0, float(sel.size))
 
 
+def _hists(idx: np.ndarray, fg_mask: np.ndarray, bg_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The normalised histograms of the pixels under two masks, in one counting pass: each pixel's bin
+    carries two more bits, one per mask (the masks may overlap)."""
+    code = idx << 2
+    code |= fg_mask
+    code |= bg_mask.view(np.uint8) << 1
+    h = np.bincount(code.ravel(), minlength=4 * BINS ** 3).reshape(BINS ** 3, 4).astype(np.float32)
+    fg = h[:, 1] + h[:, 3]
+    bg = h[:, 2] + h[:, 3]
+    return fg / max(1.0, float(fg.sum())), bg / max(1.0, float(bg.sum()))
+
+
 class ColourModel:
     """Per-target object and background histograms; `likelihood` is P(object | colour) per pixel."""
 
@@ -72,7 +84,7 @@ class ColourModel:
         model's learning rate). Distractor pixels join the background.
         """
         idx = self._bins(patch_bgr)
-        fg, bg = _hist(idx, fg_mask), _hist(idx, bg_mask)
+        fg, bg = _hists(idx, fg_mask, bg_mask)
         if distractor_mask is not None and distractor_mask.any():
             bg = bg + self.distractor_weight * _hist(idx, distractor_mask)
         if self.fg is None or self.bg is None:

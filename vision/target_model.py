@@ -85,25 +85,38 @@ class TargetModel:
         self.cells = (_fft_size(win[0] * self.k / c), _fft_size(win[1] * self.k / c))
         self.tsize = (self.cells[0] * c, self.cells[1] * c)  # template w, h (px)
         wc, hc = self.cells
-        self._hann = np.outer(np.hanning(hc + 2)[1:-1], np.hanning(wc + 2)[1:-1]).astype(np.float32)
+        hy, hx = np.hanning(hc + 2)[1:-1], np.hanning(wc + 2)[1:-1]  # the cosine window
         sig = math.sqrt(box.w * box.h) * self.k / c * cfg.sigma
         iy = np.arange(hc) - hc // 2
         ix = np.arange(wc) - wc // 2
         y = np.exp(-0.5 * (iy[:, None] ** 2 + ix[None, :] ** 2) / (sig * sig))
-        # complex64 like the features' spectra (single precision all through: no mixed-type temporaries)
-        self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1))).astype(np.complex64)
+        # The 2-D DFTs are matrix products with DFT matrices kept for good: on a grid of 16 x 16 cells
+        # that is cheaper than an FFT call, the cosine window folds into the forward matrices (it is
+        # separable) and the inverse's rows are rolled so its output comes centred (index hc//2, wc//2 =
+        # no shift). Complex64 all through, like the features' spectra (no mixed-type temporaries).
+        fy_, fx_ = np.fft.fftfreq(hc), np.fft.fftfreq(wc)
+        dft_y = np.exp(-2j * np.pi * np.outer(np.arange(hc), np.arange(hc)) / hc)
+        dft_x = np.exp(-2j * np.pi * np.outer(np.arange(wc), np.arange(wc)) / wc)
+        self._dft_y = (dft_y * hy[None, :]).astype(np.complex64)
+        self._dft_xt = np.ascontiguousarray((dft_x * hx[None, :]).T.astype(np.complex64))
+        self._idft_y = np.roll(np.conj(dft_y) / hc, hc // 2, axis=0).astype(np.complex64)
+        self._idft_xt = np.ascontiguousarray(np.roll(np.conj(dft_x) / wc, wc // 2, axis=0).T.astype(np.complex64))
+        self._yf = np.fft.fft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1))).astype(np.complex64)
         tw, th = self.tsize
         gx = (tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)
         gy = (th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)
         self._col_x = np.ascontiguousarray(np.broadcast_to(gx[None, :], (hc, wc)), dtype=np.float32)
         self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
-        self._fy = np.fft.fftfreq(hc)[:, None].astype(np.float32)
-        self._fx = np.fft.rfftfreq(wc)[None, :].astype(np.float32)
-        self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc // 2 + 1)[None, :])).astype(np.float32)
-        self._fy_full = np.fft.fftfreq(hc)[None, :]
-        self._fx_full = np.fft.fftfreq(wc)[None, :]
-        self._fine_phase = (np.exp(2j * np.pi * _FINE[:, None] * self._fy_full),
-                            np.exp(2j * np.pi * _FINE[:, None] * self._fx_full))
+        self._fy = fy_[:, None].astype(np.float32)
+        self._fx = fx_[None, :].astype(np.float32)
+        # the centred response's spectrum is the uncentred one's with odd frequencies' signs flipped
+        self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc)[None, :])).astype(np.float32)
+        # Fourier-series phases at (every cell peak + the fine offsets), by peak row / column: a table
+        # instead of complex exponentials every frame
+        self._fine_y = np.exp(2j * np.pi * (np.arange(hc)[:, None, None] + _FINE[None, :, None]) * fy_[None, None, :]
+                              ).astype(np.complex64)
+        self._fine_x = np.exp(2j * np.pi * (np.arange(wc)[:, None, None] + _FINE[None, :, None]) * fx_[None, None, :]
+                              ).astype(np.complex64)
         self._num: np.ndarray | None = None
         self._den: np.ndarray | None = None
         self.colour = ColourModel(cfg.colour_rate, cfg.distractor_weight)
@@ -169,6 +182,10 @@ class TargetModel:
     def _cells(self, patch: np.ndarray) -> np.ndarray:
         return hog_cells(grey(patch), self.cfg.cell)[0]
 
+    def _dft(self, cells: np.ndarray) -> np.ndarray:
+        """Cosine-windowed 2-D DFT of (C, hc, wc) feature cells, (C, hc, wc) complex64."""
+        return (self._dft_y @ cells) @ self._dft_xt
+
     def _learn(self, image: np.ndarray, rate: float | None = None, patch: np.ndarray | None = None,
                cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0), scale_shift: int | None = None) -> None:
         """Blend in the target at the current centre. Given the search window's `patch` and its `cells`
@@ -186,17 +203,25 @@ class TargetModel:
             cells = np.roll(cells, (-sy, -sx), axis=(1, 2))
             xf = None
         if xf is None:
-            xf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+            xf = self._dft(cells)
         if dx != sx or dy != sy:
-            xf = xf * np.exp(np.complex64(2j * np.pi) * (self._fy * np.float32(dy - sy) + self._fx * np.float32(dx - sx)))
-        num = np.conj(xf) * self._yf
-        den = np.real(xf * np.conj(xf)).sum(axis=0)
+            # the phase ramp is separable: a column and a row of phases
+            xf = xf * (np.exp(np.complex64(2j * np.pi) * self._fy * np.float32(dy - sy))
+                       * np.exp(np.complex64(2j * np.pi) * self._fx * np.float32(dx - sx)))
+        num = np.conj(xf)
+        num *= self._yf
+        den = (xf.real * xf.real + xf.imag * xf.imag).sum(axis=0)
         if first:
             self._num, self._den = num, den
-        else:
-            r = self.cfg.cf_rate if rate is None else rate
-            self._num = (1.0 - r) * self._num + r * num
-            self._den = (1.0 - r) * self._den + r * den
+        else:  # blended in place (no temporaries the size of the spectra beyond the new ones)
+            r = np.float32(self.cfg.cf_rate if rate is None else rate)
+            assert self._num is not None and self._den is not None
+            self._num *= 1 - r
+            num *= r
+            self._num += num
+            self._den *= 1 - r
+            den *= r
+            self._den += den
         fg, bg = self._shifted_masks(sx, sy)
         dis = self._distractor_mask() & bg if self._distractors else None
         self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else None)
@@ -229,10 +254,9 @@ class TargetModel:
     def _responses(self, patch: np.ndarray, zf: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """CF and colour response maps on the cell grid, centred (index hc//2, wc//2 = no shift), and the PSR."""
         assert self._num is not None and self._den is not None
-        # centred by the spectrum: a circular shift by half of an even size flips the sign of odd frequencies
         spec = (self._num * zf).sum(axis=0) / (self._den + self.cfg.lam)
-        spec *= self._half_shift
-        cf = np.fft.irfft2(spec, s=self._hann.shape).astype(np.float32)
+        cf = ((self._idft_y @ spec) @ self._idft_xt).real
+        self._spec = spec
         lik = self.colour.likelihood(patch)
         ow, oh = self._obj
         box = cv2.boxFilter(lik, -1, (min(ow, lik.shape[1]), min(oh, lik.shape[0])), normalize=True,
@@ -268,7 +292,7 @@ class TargetModel:
         """Locate the target in the window at `centre`."""
         patch = self._window(image, centre)
         cells = self._cells(patch)
-        zf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+        zf = self._dft(cells)
         cf, col, psr = self._responses(patch, zf)
         m = self.cfg.merge
         merged = (1.0 - m) * cf + m * col
@@ -291,12 +315,8 @@ class TargetModel:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
         map) and the colour response bilinearly, merged, on a grid of 1/8 cell round the cell peak."""
         hc, wc = cf.shape
-        spec = cv2.dft(np.ascontiguousarray(cf, np.float32), flags=cv2.DFT_COMPLEX_OUTPUT).view(np.complex64)[..., 0]
-        ey, ex = self._fine_phase
-        # phases at (peak + fine offset) = the fine offsets' (kept) times the peak's: two small matrix products
-        ry = ey * np.exp(2j * np.pi * py * self._fy_full)
-        rx = ex * np.exp(2j * np.pi * px * self._fx_full)
-        fine_cf = np.real((ry @ spec) @ rx.T) / (hc * wc)
+        spec = self._spec * self._half_shift  # the centred response's spectrum
+        fine_cf = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
         fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_REPLICATE)
         m = self.cfg.merge
