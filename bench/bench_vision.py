@@ -199,6 +199,7 @@ class Score:
     times: list[float] = field(default_factory=list)
     lost: int = 0
     trusted: list[tuple[bool, bool]] = field(default_factory=list)  # per scored frame: (trusted, right)
+    confidence: list[tuple[float, bool]] = field(default_factory=list)  # per scored frame: (confidence, right)
 
     @property
     def success(self) -> float:
@@ -284,6 +285,7 @@ def run_ours(seq: Sequence) -> Score:
         right = f is not None and f.box.iou(truth) >= 0.5
         score.hits += right
         score.trusted.append((not is_lost(per, cfg.model.lost), right))
+        score.confidence.append((0.0 if f is None or f.predicted else float(f.confidence), right))
     return score
 
 
@@ -333,6 +335,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     means = {k: [] for k in pooled}
     lost_total = 0
     calib: list[tuple[bool, bool]] = []
+    confs: list[tuple[float, bool]] = []
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
         scores = {"ours": run_ours(seq)}
@@ -344,6 +347,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
         if seq.real:
             lost_total += o.lost
             calib += o.trusted
+            confs += o.confidence
             for name, sc in scores.items():
                 pooled[name] += sc.times
                 means[name].append(sc.success)
@@ -367,6 +371,48 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     print(f"Confidence threshold (perception.model.lost) on the real frames: {len(right)} right (IoU >= 0.5), "
           f"{100 * sum(right) / max(1, len(right)):.1f} % of them trusted; {len(wrong)} wrong, "
           f"{100 * (len(wrong) - sum(wrong)) / max(1, len(wrong)):.1f} % of them reported lost.")
+    print(separation(confs, PerceptionConfig().model.lost))
+
+
+def auc(right: list[float], wrong: list[float]) -> float:
+    """Probability that a right frame's confidence exceeds a wrong one's (ties count half): the area
+    under the ROC curve, by ranks (Mann-Whitney U). 0.5: the confidence says nothing; nan: no pair."""
+    if not right or not wrong:
+        return float("nan")
+    allv = np.asarray(right + wrong, np.float64)
+    order = np.argsort(allv, kind="mergesort")
+    ranks = np.empty(len(allv))
+    sv = allv[order]
+    i = 0
+    while i < len(sv):  # average ranks over ties
+        j = i
+        while j + 1 < len(sv) and sv[j + 1] == sv[i]:
+            j += 1
+        ranks[order[i:j + 1]] = (i + j) / 2.0 + 1.0
+        i = j + 1
+    u = ranks[:len(right)].sum() - len(right) * (len(right) + 1) / 2.0
+    return float(u / (len(right) * len(wrong)))
+
+
+def separation(confs: list[tuple[float, bool]], threshold: float) -> str:
+    """How well the followed row's confidence separates right frames (IoU >= 0.5) from wrong ones on the
+    real frames: the AUC, the shares split by `threshold`, and the threshold that would split them best
+    (largest balanced accuracy) for comparison."""
+    right = [c for c, ok in confs if ok]
+    wrong = [c for c, ok in confs if not ok]
+    if not right or not wrong:
+        return f"Confidence separation: {len(right)} right and {len(wrong)} wrong real frames (no AUC without both)."
+
+    def shares(t: float) -> tuple[float, float]:
+        return sum(c >= t for c in right) / len(right), sum(c < t for c in wrong) / len(wrong)
+
+    best = max(sorted(set(c for c, _ in confs)) + [threshold], key=lambda t: sum(shares(t)))
+    ra, wb = shares(threshold)
+    bra, bwb = shares(best)
+    return (f"Confidence separation on the real frames: AUC {auc(right, wrong):.3f} (right vs wrong frames); at "
+            f"the threshold {threshold:g}: {100 * ra:.1f} % of right frames above it, {100 * wb:.1f} % of wrong "
+            f"frames below it; the best single threshold here ({best:.3f}) would split {100 * bra:.1f} % / "
+            f"{100 * bwb:.1f} %.")
 
 
 def main(argv: list[str] | None = None) -> int:
