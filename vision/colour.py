@@ -26,6 +26,7 @@ between frames (no new full-frame arrays after warm-up).
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Literal, Sequence
 
@@ -154,7 +155,7 @@ class _Scratch:
         self._bufs: dict[str, np.ndarray] = {}
 
     def get(self, key: str, shape: tuple[int, ...], dtype: type = np.uint8) -> np.ndarray:
-        n = int(np.prod(shape))
+        n = math.prod(shape)  # (numpy's prod costs more than the buffer lookup itself)
         buf = self._bufs.get(key)
         if buf is None or buf.size < n or buf.dtype != np.dtype(dtype):
             buf = np.empty(max(n, 1), dtype)

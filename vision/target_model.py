@@ -43,6 +43,7 @@ from vision.config import ModelConfig
 from vision.scale_filter import ScaleFilter
 from vision.types import Rect
 
+_KERNEL3 = np.ones((3, 3), np.uint8)
 _MAX_CANDIDATES = 8  # outside windows verified per frame while lost
 _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
@@ -401,12 +402,16 @@ class TargetModel:
         top = float(col[hc // 2, wc // 2])
         if top <= 0:
             return
-        peaks = (col >= cv2.dilate(col, np.ones((3, 3), np.uint8))) & (col > 0.7 * top)
+        peaks = (col >= cv2.dilate(col, _KERNEL3)) & (col > 0.7 * top)
+        ys, xs = np.nonzero(peaks)
+        if ys.size == 0:
+            return
         tw, th = self.tsize
-        for y, x in zip(*np.nonzero(peaks)):
-            px, py = (tw - 1) / 2.0 + c * (x - wc // 2), (th - 1) / 2.0 + c * (y - hc // 2)
-            if abs(px - (tw - 1) / 2.0) > ow or abs(py - (th - 1) / 2.0) > oh:
-                self._distractors.append((int(round(px)), int(round(py))))
+        px = c * (xs - wc // 2)  # offsets from the window centre, template px
+        py = c * (ys - hc // 2)
+        far = (np.abs(px) > ow) | (np.abs(py) > oh)
+        self._distractors = [(int(round((tw - 1) / 2.0 + x)), int(round((th - 1) / 2.0 + y)))
+                             for x, y in zip(px[far].tolist(), py[far].tolist())]
 
     def _clamp(self, p: tuple[float, float]) -> tuple[float, float]:
         W, H = self.frame_size
@@ -513,19 +518,18 @@ _PSR_CAP = 100.0  # a response with no sidelobe to speak of (an unchanged synthe
 
 def _psr(resp: np.ndarray, exclude: int = 2) -> float:
     """Peak-to-sidelobe ratio: peak minus the sidelobe mean, over its std, a (2e+1)^2 peak window excluded."""
-    r = resp.astype(np.float64)
-    py, px = np.unravel_index(int(np.argmax(r)), r.shape)
-    peak = float(r[py, px])
+    r = np.ascontiguousarray(resp, np.float32)
+    _, peak, _, (px, py) = cv2.minMaxLoc(r)
     win = r[max(0, py - exclude):py + exclude + 1, max(0, px - exclude):px + exclude + 1]
     n = r.size - win.size
     if n < 2:
         return _PSR_CAP
-    mean = (float(r.sum()) - float(win.sum())) / n
-    d = r - mean
-    dw = win - mean
-    var = (float(np.vdot(d, d)) - float(np.vdot(dw, dw))) / n
+    # sums in double from single-precision parts (a few hundred values of order 1: no cancellation to fear)
+    mean = (float(r.sum(dtype=np.float64)) - float(win.sum(dtype=np.float64))) / n
+    sq = float(np.vdot(r, r)) - float(np.vdot(win, win))
+    var = sq / n - mean * mean
     sd = math.sqrt(max(0.0, var))
-    return min(_PSR_CAP, (peak - mean) / sd) if sd > 1e-12 else _PSR_CAP
+    return min(_PSR_CAP, (peak - mean) / sd) if sd > 1e-6 else _PSR_CAP
 
 
 def _subpixel(resp: np.ndarray, py: int, px: int, axis: int) -> float:
