@@ -358,11 +358,12 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     med = {k: statistics.median(v) * 1e3 for k, v in pooled.items()}
     mean = {k: sum(v) / len(v) for k, v in means.items()}
     worst = min(r[3] / max(r[7], 1e-9) for r, s in zip(rows, real + rendered) if s.real)
+    avg = {k: statistics.fmean(v) * 1e3 for k, v in pooled.items()}
     table("Real sequences: mean success and the median step over all their frames", [
-        "tracker", "mean success", "median ms (all real frames)", "ratio to ours (ms)"], [
-        ("ours", mean["ours"], med["ours"], 1.0),
-        ("KCF", mean["KCF"], med["KCF"], med["KCF"] / med["ours"]),
-        ("CSRT", mean["CSRT"], med["CSRT"], med["CSRT"] / med["ours"])])
+        "tracker", "mean success", "median ms (all real frames)", "ratio to ours (ms)", "mean ms"], [
+        ("ours", mean["ours"], med["ours"], 1.0, avg["ours"]),
+        ("KCF", mean["KCF"], med["KCF"], med["KCF"] / med["ours"], avg["KCF"]),
+        ("CSRT", mean["CSRT"], med["CSRT"], med["CSRT"] / med["ours"], avg["CSRT"])])
     print(f"\nOurs against CSRT on the real sequences: mean success {mean['ours']:.3f} vs {mean['CSRT']:.3f}, "
           f"worst sequence at {worst:.2f}x CSRT's; median step {med['CSRT'] / med['ours']:.1f}x faster than CSRT, "
           f"{med['KCF'] / med['ours']:.2f}x KCF's speed; {lost_total} real frames reported lost.")

@@ -122,6 +122,8 @@ class ModelConfig:
     scales: int = spec(17, ge=1, le=65, doc="scale filter samples (1: fixed scale)")
     scale_step: float = spec(1.03, gt=1.0, le=1.2, doc="ratio between neighbouring scale samples")
     scale_rate: float = spec(0.025, gt=0.0, le=1.0, doc="scale filter learning rate (DSST: 0.025)")
+    learn_every: int = spec(3, ge=1, le=10, doc="the filters and colour histograms learn every this many "
+                            "confident frames (and on every scale step), at a compounded rate")
     scale_every: int = spec(3, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
     psr_full: float = spec(20.0, gt=0.0, doc="the usual PSR level is capped here (MOSSE: 20-60 when tracking)")
     psr_fall: float = spec(0.6, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "

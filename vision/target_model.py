@@ -126,6 +126,7 @@ class TargetModel:
         self.lost = False
         self.lost_frames = 0
         self._frames = 0
+        self._unlearnt = 0  # confident frames since the filters last learnt
         self._candidates: Iterator[tuple[float, float]] | None = None
         self._tentative: tuple[float, float] | None = None
         self._distractors: list[tuple[int, int]] = []
@@ -188,9 +189,11 @@ class TargetModel:
         return (self._dft_y @ cells) @ self._dft_xt
 
     def _learn(self, image: np.ndarray, rate: float | None = None, patch: np.ndarray | None = None,
-               cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0), scale_shift: int | None = None) -> None:
+               cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0),
+               scale_shift: int | None = None, frames: int = 1) -> None:
         """Blend in the target at the current centre. Given the search window's `patch` and its `cells`
-        and the target's offset in it (`shift`, cells), they are re-centred instead of cut again."""
+        and the target's offset in it (`shift`, cells), they are re-centred instead of cut again.
+        `frames`: the confident frames this update stands for (the learning rates are compounded)."""
         first = self._num is None or self._den is None or rate == 1.0
         if patch is None or cells is None:
             patch = self._window(image, self.centre)
@@ -215,7 +218,7 @@ class TargetModel:
         if first:
             self._num, self._den = num, den
         else:  # blended in place (no temporaries the size of the spectra beyond the new ones)
-            r = np.float32(self.cfg.cf_rate if rate is None else rate)
+            r = np.float32(1.0 - (1.0 - self.cfg.cf_rate) ** frames if rate is None else rate)
             assert self._num is not None and self._den is not None
             self._num *= 1 - r
             num *= r
@@ -225,7 +228,7 @@ class TargetModel:
             self._den += den
         fg, bg = self._shifted_masks(sx, sy)
         dis = self._distractor_mask() & bg if self._distractors else None
-        self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else None)
+        self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else 1.0 - (1.0 - self.colour.learning_rate) ** frames)
         if self.scaler is not None:
             if first:
                 self.scaler.learn(image, self.centre, self.size, rate=1.0)
@@ -367,8 +370,15 @@ class TargetModel:
         if f.confidence >= self.cfg.lost:
             self._note_confident(f.psr, f.colour)
             shift = self._rescale(image)
-            self._note_distractors(f.colour_map)
-            self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift)
+            self._unlearnt += 1
+            # Sparse updates (as ECO, Danelljan et al. CVPR 2017): the filters and histograms learn every
+            # `learn_every` confident frames (and with every scale step), at the rate that makes up for the
+            # frames between, so their memory stays the same
+            if self._unlearnt >= self.cfg.learn_every or shift is not None:
+                self._note_distractors(f.colour_map)
+                self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift,
+                            frames=self._unlearnt)
+                self._unlearnt = 0
             self.lost_frames = 0
         else:
             self._lose()
@@ -478,6 +488,7 @@ class TargetModel:
                 self._tentative = None
                 self._rescale(image)
                 self._learn(image)
+                self._unlearnt = 0
                 self.last = ModelStep(self.box, self.centre, conf, psr, colour, False)
                 return self.last
             self._tentative = new

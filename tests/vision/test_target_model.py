@@ -162,3 +162,26 @@ def test_bad_box_and_bad_config_are_named():
         TargetModel(ModelConfig(), room(), Rect(400, 10, 20, 20))
     with pytest.raises(ValueError, match="relock"):
         ModelConfig(lost=0.5, relock=0.4)
+
+
+def test_sparse_updates_learn_every_third_confident_frame_at_the_compounded_rate():
+    """learn_every=3 (the default): frames 1 and 2 leave the filter as it was, frame 3 blends in the
+    target with 1 - (1 - cf_rate)^3, which is what three single updates on the same view would give."""
+    cfg = ModelConfig(scales=1)
+    assert cfg.learn_every == 3
+    views = [scene(100 + 2 * i, 120) for i in range(4)]
+    m = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    before = m._num.copy()
+    for i in (1, 2):
+        assert not m.step(views[i]).lost
+        assert np.array_equal(m._num, before), f"the filter learnt on frame {i}"
+    assert not m.step(views[3]).lost
+    assert not np.array_equal(m._num, before)
+    # the compounded rate: the same frame learnt once with frames=3 and three times with frames=1
+    a = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    b = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    a._learn(views[1], frames=3)
+    for _ in range(3):
+        b._learn(views[1], frames=1)
+    assert np.allclose(a._num, b._num, rtol=1e-4, atol=1e-6)
+    assert np.allclose(a.colour.fg, b.colour.fg, rtol=1e-4, atol=1e-7)
