@@ -397,7 +397,9 @@ class Pipeline:
         """With colour classes: align the model to the followed target's own blob, or let it carry the box.
 
         A frame the track took its own whole blob (not a merge, not a sliver)
-        re-centres and re-scales the model there. A frame colour found
+        re-centres and re-scales the model there (by one scale step a frame at
+        most) and the track's box is the model's box at that place: the box
+        always comes from the model, never from a blob's bounds. A frame colour found
         nothing for it, the confident model moves the track's box to where it
         sees the target; that still counts as a miss (reported predicted), as
         a correlation filter locks happily onto an occluder's edge. A lost
@@ -412,6 +414,7 @@ class Pipeline:
                 return
             self.model.centre = tr.centroid
             self.model.rescale_to(tr.detection.box.w, tr.detection.box.h)
+            tr.box = self.model.box  # issue 11 item 3: the box is the model's (aligned to the blob), clipped
         elif not own and not tr.search.occluded_frames and not st.lost:
             tr.box = st.box
 

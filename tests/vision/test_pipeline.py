@@ -139,6 +139,25 @@ def test_init_box_starts_the_appearance_model_which_carries_the_target_alone():
         assert len(per.targets) == 1
 
 
+def test_with_colour_classes_the_followed_box_is_the_models_aligned_to_the_blob():
+    # Issue 11 item 3 in the live pipeline too: the followed target's own blob re-centres the model, and
+    # the box reported is the model's there (its scale, moved at most one step a frame towards the blob's
+    # size), never the blob's bounds. A ball approaching fast grows faster than one scale step a frame.
+    sc = Scene(320, 240, balls=[Ball(0.0, 0.0, 2.4, vz=-1.2)])
+    p = Pipeline(config(), sc.intrinsics)
+    checked = 0
+    for i in range(40):
+        per, tr = run(p, sc, 1, start=i)[0]
+        f = per.followed
+        if f is None or p.model is None or f.predicted:
+            continue
+        assert f.box == p.model.box
+        assert math.dist(f.centroid, tr[0].centre) < 2.0
+        assert abs(f.box.w - 2 * tr[0].radius) <= 0.2 * 2 * tr[0].radius  # it keeps up with the approach
+        checked += 1
+    assert checked >= 30
+
+
 def test_tracked_steps_allocate_no_full_frame_buffers():
     sc = Scene(640, 480, balls=[Ball(-0.3, 0, 2.0, vx=0.2)])
     frames = [sc.frame(i)[0] for i in range(12)]
