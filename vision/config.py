@@ -126,13 +126,15 @@ class ModelConfig:
                             "confident frames (and on every scale step), at a compounded rate")
     scale_every: int = spec(3, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
     psr_full: float = spec(20.0, gt=0.0, doc="the usual PSR level is capped here (MOSSE: 20-60 when tracking)")
-    psr_fall: float = spec(0.6, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
-                           "target still counts as fully seen")
+    psr_fall: float = spec(1.0, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
+                           "target counts as fully seen (1: the confidence falls as soon as either drops below "
+                           "its usual level, so it ranks frames instead of saturating)")
     confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
                                   "the confident frames")
-    lost: float = spec(0.3, ge=0.0, le=1.0, doc="confidence below which the target is lost (its split of right and "
-                       "wrong frames: bench/bench_vision.py)")
-    relock: float = spec(0.45, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
+    lost: float = spec(0.18, ge=0.0, le=1.0, doc="confidence below which the target is lost (one default for all "
+                       "the development sequences; success holds from 0.14 to 0.22; its split of right and wrong "
+                       "frames: bench/bench_vision.py)")
+    relock: float = spec(0.27, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
     redetect_windows: int = spec(4, ge=1, le=64, doc="windows evaluated per frame while the target is lost")
     distractor_weight: float = spec(1.0, ge=0.0, doc="weight of look-alike regions near the target in the "
                                     "background histogram")
