@@ -185,3 +185,15 @@ def test_sparse_updates_learn_every_third_confident_frame_at_the_compounded_rate
         b._learn(views[1], frames=1)
     assert np.allclose(a._num, b._num, rtol=1e-4, atol=1e-6)
     assert np.allclose(a.colour.fg, b.colour.fg, rtol=1e-4, atol=1e-7)
+
+
+def test_confidence_ranks_frames_below_the_usual_levels_instead_of_saturating():
+    """The default confidence falls as soon as the PSR or the colour score drops below the target's own
+    usual level (the bench's right/wrong split needs a ranking, not 1.0 on nearly every frame)."""
+    m = TargetModel(ModelConfig(), scene(100, 120), Rect(82, 102, 37, 37))
+    m._levels_set, m._psr_avg, m._colour_avg = True, 15.0, 0.8
+    assert m._confidence(15.0, 0.8) == pytest.approx(1.0)
+    assert m._confidence(12.0, 0.8) == pytest.approx(0.8)  # 80 % of the usual PSR
+    assert m._confidence(12.0, 0.6) == pytest.approx(0.6)  # and 75 % of the usual colour score
+    assert m._confidence(30.0, 1.0) == pytest.approx(1.0)  # capped above
+    assert m._confidence(2.0, 0.8) < ModelConfig().lost  # a PSR of 2 against 15: lost
