@@ -17,6 +17,7 @@ histogram with `distractor_weight`, pushing their colours down.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from vision.types import Rect
@@ -25,13 +26,16 @@ BINS = 16
 _SHIFT = 4  # 256 / 16
 _EPS = 1e-6
 _SEEN = 1e-3  # an object histogram share above this: a colour of the object
-_PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actually seen
+_PRIOR = 1e-5
+_JOINT = np.array([[BINS * BINS, BINS, 1]], np.float32)  # B, G, R bits -> joint bin  # per bin, of histograms that sum to 1: far below any colour actually seen
 
 
 def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
     """Joint histogram bin of every pixel of a uint8 BGR patch (H, W) int32."""
-    p = patch_bgr.astype(np.int32) >> _SHIFT
-    return (p[..., 0] << (2 * (8 - _SHIFT))) | (p[..., 1] << (8 - _SHIFT)) | p[..., 2]
+    # each channel's top bits, weighted into one joint index by OpenCV's per-pixel channel mix (exact in
+    # 16-bit integers: at most 15 * 256 + 15 * 16 + 15 = 4095), half the cost of numpy shifts and ors
+    q = (np.ascontiguousarray(patch_bgr) >> _SHIFT).astype(np.uint16)
+    return cv2.transform(q, _JOINT).astype(np.int32)
 
 
 def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:

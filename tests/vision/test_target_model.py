@@ -197,3 +197,15 @@ def test_confidence_ranks_frames_below_the_usual_levels_instead_of_saturating():
     assert m._confidence(12.0, 0.6) == pytest.approx(0.6)  # and 75 % of the usual colour score
     assert m._confidence(30.0, 1.0) == pytest.approx(1.0)  # capped above
     assert m._confidence(2.0, 0.8) < ModelConfig().lost  # a PSR of 2 against 15: lost
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 9), st.integers(1, 9), st.integers(0, 2 ** 32 - 1))
+def test_joint_colour_bin_is_each_channels_top_four_bits_b_g_r(h, w, seed):
+    from vision.colour_model import bin_index
+
+    p = np.random.default_rng(seed).integers(0, 256, (h, w, 3), dtype=np.uint8)
+    q = p.astype(np.int64) >> 4
+    want = q[..., 0] * 256 + q[..., 1] * 16 + q[..., 2]
+    assert np.array_equal(bin_index(p), want)
+    assert np.array_equal(bin_index(p[:, ::-1]), want[:, ::-1])  # a strided view too
