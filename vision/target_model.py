@@ -20,7 +20,9 @@ The box is the model's: its centre and its scaled initial size (the aspect
 stays the initial one), clipped to the image. Confidence is the CF
 response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
 colour factor (the model's object likelihood inside the box against the
-ring). Below `lost` the model does not learn and the target is lost;
+ring), each against its own usual level. The filters learn every
+`learn_every` confident frames at the compounded rate (sparse updates, as
+ECO). Below `lost` the model does not learn and the target is lost;
 re-detection then evaluates the model at the last position, on rings of
 windows around it and finally over the whole frame, a bounded number of
 windows per frame, and re-locks only on a candidate whose confidence
