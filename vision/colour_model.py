@@ -17,6 +17,7 @@ histogram with `distractor_weight`, pushing their colours down.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from vision.types import Rect
@@ -25,19 +26,34 @@ BINS = 16
 _SHIFT = 4  # 256 / 16
 _EPS = 1e-6
 _SEEN = 1e-3  # an object histogram share above this: a colour of the object
-_PRIOR = 1e-5  # per bin, of histograms that sum to 1: far below any colour actually seen
+_PRIOR = 1e-5
+_JOINT = np.array([[BINS * BINS, BINS, 1]], np.float32)  # B, G, R bits -> joint bin  # per bin, of histograms that sum to 1: far below any colour actually seen
 
 
 def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
     """Joint histogram bin of every pixel of a uint8 BGR patch (H, W) int32."""
-    p = patch_bgr.astype(np.int32) >> _SHIFT
-    return (p[..., 0] << (2 * (8 - _SHIFT))) | (p[..., 1] << (8 - _SHIFT)) | p[..., 2]
+    # each channel's top bits, weighted into one joint index by OpenCV's per-pixel channel mix (exact in
+    # 16-bit integers: at most 15 * 256 + 15 * 16 + 15 = 4095), half the cost of numpy shifts and ors
+    q = (np.ascontiguousarray(patch_bgr) >> _SHIFT).astype(np.uint16)
+    return cv2.transform(q, _JOINT).astype(np.int32)
 
 
 def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
     sel = idx[mask]
     h = np.bincount(sel.ravel(), minlength=BINS ** 3).astype(np.float32)
     return h / max(1.0, float(sel.size))
+
+
+def _hists(idx: np.ndarray, fg_mask: np.ndarray, bg_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The normalised histograms of the pixels under two masks, in one counting pass: each pixel's bin
+    carries two more bits, one per mask (the masks may overlap)."""
+    code = idx << 2
+    code |= fg_mask
+    code |= bg_mask.view(np.uint8) << 1
+    h = np.bincount(code.ravel(), minlength=4 * BINS ** 3).reshape(BINS ** 3, 4).astype(np.float32)
+    fg = h[:, 1] + h[:, 3]
+    bg = h[:, 2] + h[:, 3]
+    return fg / max(1.0, float(fg.sum())), bg / max(1.0, float(bg.sum()))
 
 
 class ColourModel:
@@ -72,7 +88,7 @@ class ColourModel:
         model's learning rate). Distractor pixels join the background.
         """
         idx = self._bins(patch_bgr)
-        fg, bg = _hist(idx, fg_mask), _hist(idx, bg_mask)
+        fg, bg = _hists(idx, fg_mask, bg_mask)
         if distractor_mask is not None and distractor_mask.any():
             bg = bg + self.distractor_weight * _hist(idx, distractor_mask)
         if self.fg is None or self.bg is None:

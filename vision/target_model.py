@@ -20,7 +20,9 @@ The box is the model's: its centre and its scaled initial size (the aspect
 stays the initial one), clipped to the image. Confidence is the CF
 response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
 colour factor (the model's object likelihood inside the box against the
-ring). Below `lost` the model does not learn and the target is lost;
+ring), each against its own usual level. The filters learn every
+`learn_every` confident frames at the compounded rate (sparse updates, as
+ECO). Below `lost` the model does not learn and the target is lost;
 re-detection then evaluates the model at the last position, on rings of
 windows around it and finally over the whole frame, a bounded number of
 windows per frame, and re-locks only on a candidate whose confidence
@@ -43,6 +45,7 @@ from vision.config import ModelConfig
 from vision.scale_filter import ScaleFilter
 from vision.types import Rect
 
+_KERNEL3 = np.ones((3, 3), np.uint8)
 _MAX_CANDIDATES = 8  # outside windows verified per frame while lost
 _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
@@ -85,25 +88,38 @@ class TargetModel:
         self.cells = (_fft_size(win[0] * self.k / c), _fft_size(win[1] * self.k / c))
         self.tsize = (self.cells[0] * c, self.cells[1] * c)  # template w, h (px)
         wc, hc = self.cells
-        self._hann = np.outer(np.hanning(hc + 2)[1:-1], np.hanning(wc + 2)[1:-1]).astype(np.float32)
+        hy, hx = np.hanning(hc + 2)[1:-1], np.hanning(wc + 2)[1:-1]  # the cosine window
         sig = math.sqrt(box.w * box.h) * self.k / c * cfg.sigma
         iy = np.arange(hc) - hc // 2
         ix = np.arange(wc) - wc // 2
         y = np.exp(-0.5 * (iy[:, None] ** 2 + ix[None, :] ** 2) / (sig * sig))
-        # complex64 like the features' spectra (single precision all through: no mixed-type temporaries)
-        self._yf = np.fft.rfft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1))).astype(np.complex64)
+        # The 2-D DFTs are matrix products with DFT matrices kept for good: on a grid of 16 x 16 cells
+        # that is cheaper than an FFT call, the cosine window folds into the forward matrices (it is
+        # separable) and the inverse's rows are rolled so its output comes centred (index hc//2, wc//2 =
+        # no shift). Complex64 all through, like the features' spectra (no mixed-type temporaries).
+        fy_, fx_ = np.fft.fftfreq(hc), np.fft.fftfreq(wc)
+        dft_y = np.exp(-2j * np.pi * np.outer(np.arange(hc), np.arange(hc)) / hc)
+        dft_x = np.exp(-2j * np.pi * np.outer(np.arange(wc), np.arange(wc)) / wc)
+        self._dft_y = (dft_y * hy[None, :]).astype(np.complex64)
+        self._dft_xt = np.ascontiguousarray((dft_x * hx[None, :]).T.astype(np.complex64))
+        self._idft_y = np.roll(np.conj(dft_y) / hc, hc // 2, axis=0).astype(np.complex64)
+        self._idft_xt = np.ascontiguousarray(np.roll(np.conj(dft_x) / wc, wc // 2, axis=0).T.astype(np.complex64))
+        self._yf = np.fft.fft2(np.roll(y, (-(hc // 2), -(wc // 2)), axis=(0, 1))).astype(np.complex64)
         tw, th = self.tsize
         gx = (tw - 1) / 2.0 + c * (np.arange(wc) - wc // 2)
         gy = (th - 1) / 2.0 + c * (np.arange(hc) - hc // 2)
         self._col_x = np.ascontiguousarray(np.broadcast_to(gx[None, :], (hc, wc)), dtype=np.float32)
         self._col_y = np.ascontiguousarray(np.broadcast_to(gy[:, None], (hc, wc)), dtype=np.float32)
-        self._fy = np.fft.fftfreq(hc)[:, None].astype(np.float32)
-        self._fx = np.fft.rfftfreq(wc)[None, :].astype(np.float32)
-        self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc // 2 + 1)[None, :])).astype(np.float32)
-        self._fy_full = np.fft.fftfreq(hc)[None, :]
-        self._fx_full = np.fft.fftfreq(wc)[None, :]
-        self._fine_phase = (np.exp(2j * np.pi * _FINE[:, None] * self._fy_full),
-                            np.exp(2j * np.pi * _FINE[:, None] * self._fx_full))
+        self._fy = fy_[:, None].astype(np.float32)
+        self._fx = fx_[None, :].astype(np.float32)
+        # the centred response's spectrum is the uncentred one's with odd frequencies' signs flipped
+        self._half_shift = ((-1.0) ** (np.arange(hc)[:, None] + np.arange(wc)[None, :])).astype(np.float32)
+        # Fourier-series phases at (every cell peak + the fine offsets), by peak row / column: a table
+        # instead of complex exponentials every frame
+        self._fine_y = np.exp(2j * np.pi * (np.arange(hc)[:, None, None] + _FINE[None, :, None]) * fy_[None, None, :]
+                              ).astype(np.complex64)
+        self._fine_x = np.exp(2j * np.pi * (np.arange(wc)[:, None, None] + _FINE[None, :, None]) * fx_[None, None, :]
+                              ).astype(np.complex64)
         self._num: np.ndarray | None = None
         self._den: np.ndarray | None = None
         self.colour = ColourModel(cfg.colour_rate, cfg.distractor_weight)
@@ -112,6 +128,7 @@ class TargetModel:
         self.lost = False
         self.lost_frames = 0
         self._frames = 0
+        self._unlearnt = 0  # confident frames since the filters last learnt
         self._candidates: Iterator[tuple[float, float]] | None = None
         self._tentative: tuple[float, float] | None = None
         self._distractors: list[tuple[int, int]] = []
@@ -169,10 +186,16 @@ class TargetModel:
     def _cells(self, patch: np.ndarray) -> np.ndarray:
         return hog_cells(grey(patch), self.cfg.cell)[0]
 
+    def _dft(self, cells: np.ndarray) -> np.ndarray:
+        """Cosine-windowed 2-D DFT of (C, hc, wc) feature cells, (C, hc, wc) complex64."""
+        return (self._dft_y @ cells) @ self._dft_xt
+
     def _learn(self, image: np.ndarray, rate: float | None = None, patch: np.ndarray | None = None,
-               cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0), scale_shift: int | None = None) -> None:
+               cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0),
+               scale_shift: int | None = None, frames: int = 1) -> None:
         """Blend in the target at the current centre. Given the search window's `patch` and its `cells`
-        and the target's offset in it (`shift`, cells), they are re-centred instead of cut again."""
+        and the target's offset in it (`shift`, cells), they are re-centred instead of cut again.
+        `frames`: the confident frames this update stands for (the learning rates are compounded)."""
         first = self._num is None or self._den is None or rate == 1.0
         if patch is None or cells is None:
             patch = self._window(image, self.centre)
@@ -186,20 +209,28 @@ class TargetModel:
             cells = np.roll(cells, (-sy, -sx), axis=(1, 2))
             xf = None
         if xf is None:
-            xf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+            xf = self._dft(cells)
         if dx != sx or dy != sy:
-            xf = xf * np.exp(np.complex64(2j * np.pi) * (self._fy * np.float32(dy - sy) + self._fx * np.float32(dx - sx)))
-        num = np.conj(xf) * self._yf
-        den = np.real(xf * np.conj(xf)).sum(axis=0)
+            # the phase ramp is separable: a column and a row of phases
+            xf = xf * (np.exp(np.complex64(2j * np.pi) * self._fy * np.float32(dy - sy))
+                       * np.exp(np.complex64(2j * np.pi) * self._fx * np.float32(dx - sx)))
+        num = np.conj(xf)
+        num *= self._yf
+        den = (xf.real * xf.real + xf.imag * xf.imag).sum(axis=0)
         if first:
             self._num, self._den = num, den
-        else:
-            r = self.cfg.cf_rate if rate is None else rate
-            self._num = (1.0 - r) * self._num + r * num
-            self._den = (1.0 - r) * self._den + r * den
+        else:  # blended in place (no temporaries the size of the spectra beyond the new ones)
+            r = np.float32(1.0 - (1.0 - self.cfg.cf_rate) ** frames if rate is None else rate)
+            assert self._num is not None and self._den is not None
+            self._num *= 1 - r
+            num *= r
+            self._num += num
+            self._den *= 1 - r
+            den *= r
+            self._den += den
         fg, bg = self._shifted_masks(sx, sy)
         dis = self._distractor_mask() & bg if self._distractors else None
-        self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else None)
+        self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else 1.0 - (1.0 - self.colour.learning_rate) ** frames)
         if self.scaler is not None:
             if first:
                 self.scaler.learn(image, self.centre, self.size, rate=1.0)
@@ -229,10 +260,9 @@ class TargetModel:
     def _responses(self, patch: np.ndarray, zf: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """CF and colour response maps on the cell grid, centred (index hc//2, wc//2 = no shift), and the PSR."""
         assert self._num is not None and self._den is not None
-        # centred by the spectrum: a circular shift by half of an even size flips the sign of odd frequencies
         spec = (self._num * zf).sum(axis=0) / (self._den + self.cfg.lam)
-        spec *= self._half_shift
-        cf = np.fft.irfft2(spec, s=self._hann.shape).astype(np.float32)
+        cf = ((self._idft_y @ spec) @ self._idft_xt).real
+        self._spec = spec
         lik = self.colour.likelihood(patch)
         ow, oh = self._obj
         box = cv2.boxFilter(lik, -1, (min(ow, lik.shape[1]), min(oh, lik.shape[0])), normalize=True,
@@ -268,7 +298,7 @@ class TargetModel:
         """Locate the target in the window at `centre`."""
         patch = self._window(image, centre)
         cells = self._cells(patch)
-        zf = np.fft.rfft2(cells * self._hann, axes=(1, 2))
+        zf = self._dft(cells)
         cf, col, psr = self._responses(patch, zf)
         m = self.cfg.merge
         merged = (1.0 - m) * cf + m * col
@@ -291,12 +321,8 @@ class TargetModel:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
         map) and the colour response bilinearly, merged, on a grid of 1/8 cell round the cell peak."""
         hc, wc = cf.shape
-        spec = cv2.dft(np.ascontiguousarray(cf, np.float32), flags=cv2.DFT_COMPLEX_OUTPUT).view(np.complex64)[..., 0]
-        ey, ex = self._fine_phase
-        # phases at (peak + fine offset) = the fine offsets' (kept) times the peak's: two small matrix products
-        ry = ey * np.exp(2j * np.pi * py * self._fy_full)
-        rx = ex * np.exp(2j * np.pi * px * self._fx_full)
-        fine_cf = np.real((ry @ spec) @ rx.T) / (hc * wc)
+        spec = self._spec * self._half_shift  # the centred response's spectrum
+        fine_cf = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
         fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
                              borderMode=cv2.BORDER_REPLICATE)
         m = self.cfg.merge
@@ -346,8 +372,15 @@ class TargetModel:
         if f.confidence >= self.cfg.lost:
             self._note_confident(f.psr, f.colour)
             shift = self._rescale(image)
-            self._note_distractors(f.colour_map)
-            self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift)
+            self._unlearnt += 1
+            # Sparse updates (as ECO, Danelljan et al. CVPR 2017): the filters and histograms learn every
+            # `learn_every` confident frames (and with every scale step), at the rate that makes up for the
+            # frames between, so their memory stays the same
+            if self._unlearnt >= self.cfg.learn_every or shift is not None:
+                self._note_distractors(f.colour_map)
+                self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift,
+                            frames=self._unlearnt)
+                self._unlearnt = 0
             self.lost_frames = 0
         else:
             self._lose()
@@ -381,12 +414,16 @@ class TargetModel:
         top = float(col[hc // 2, wc // 2])
         if top <= 0:
             return
-        peaks = (col >= cv2.dilate(col, np.ones((3, 3), np.uint8))) & (col > 0.7 * top)
+        peaks = (col >= cv2.dilate(col, _KERNEL3)) & (col > 0.7 * top)
+        ys, xs = np.nonzero(peaks)
+        if ys.size == 0:
+            return
         tw, th = self.tsize
-        for y, x in zip(*np.nonzero(peaks)):
-            px, py = (tw - 1) / 2.0 + c * (x - wc // 2), (th - 1) / 2.0 + c * (y - hc // 2)
-            if abs(px - (tw - 1) / 2.0) > ow or abs(py - (th - 1) / 2.0) > oh:
-                self._distractors.append((int(round(px)), int(round(py))))
+        px = c * (xs - wc // 2)  # offsets from the window centre, template px
+        py = c * (ys - hc // 2)
+        far = (np.abs(px) > ow) | (np.abs(py) > oh)
+        self._distractors = [(int(round((tw - 1) / 2.0 + x)), int(round((th - 1) / 2.0 + y)))
+                             for x, y in zip(px[far].tolist(), py[far].tolist())]
 
     def _clamp(self, p: tuple[float, float]) -> tuple[float, float]:
         W, H = self.frame_size
@@ -453,6 +490,7 @@ class TargetModel:
                 self._tentative = None
                 self._rescale(image)
                 self._learn(image)
+                self._unlearnt = 0
                 self.last = ModelStep(self.box, self.centre, conf, psr, colour, False)
                 return self.last
             self._tentative = new
@@ -493,19 +531,18 @@ _PSR_CAP = 100.0  # a response with no sidelobe to speak of (an unchanged synthe
 
 def _psr(resp: np.ndarray, exclude: int = 2) -> float:
     """Peak-to-sidelobe ratio: peak minus the sidelobe mean, over its std, a (2e+1)^2 peak window excluded."""
-    r = resp.astype(np.float64)
-    py, px = np.unravel_index(int(np.argmax(r)), r.shape)
-    peak = float(r[py, px])
+    r = np.ascontiguousarray(resp, np.float32)
+    _, peak, _, (px, py) = cv2.minMaxLoc(r)
     win = r[max(0, py - exclude):py + exclude + 1, max(0, px - exclude):px + exclude + 1]
     n = r.size - win.size
     if n < 2:
         return _PSR_CAP
-    mean = (float(r.sum()) - float(win.sum())) / n
-    d = r - mean
-    dw = win - mean
-    var = (float(np.vdot(d, d)) - float(np.vdot(dw, dw))) / n
+    # sums in double from single-precision parts (a few hundred values of order 1: no cancellation to fear)
+    mean = (float(r.sum(dtype=np.float64)) - float(win.sum(dtype=np.float64))) / n
+    sq = float(np.vdot(r, r)) - float(np.vdot(win, win))
+    var = sq / n - mean * mean
     sd = math.sqrt(max(0.0, var))
-    return min(_PSR_CAP, (peak - mean) / sd) if sd > 1e-12 else _PSR_CAP
+    return min(_PSR_CAP, (peak - mean) / sd) if sd > 1e-6 else _PSR_CAP
 
 
 def _subpixel(resp: np.ndarray, py: int, px: int, axis: int) -> float:

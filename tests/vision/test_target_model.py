@@ -162,3 +162,50 @@ def test_bad_box_and_bad_config_are_named():
         TargetModel(ModelConfig(), room(), Rect(400, 10, 20, 20))
     with pytest.raises(ValueError, match="relock"):
         ModelConfig(lost=0.5, relock=0.4)
+
+
+def test_sparse_updates_learn_every_third_confident_frame_at_the_compounded_rate():
+    """learn_every=3 (the default): frames 1 and 2 leave the filter as it was, frame 3 blends in the
+    target with 1 - (1 - cf_rate)^3, which is what three single updates on the same view would give."""
+    cfg = ModelConfig(scales=1)
+    assert cfg.learn_every == 3
+    views = [scene(100 + 2 * i, 120) for i in range(4)]
+    m = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    before = m._num.copy()
+    for i in (1, 2):
+        assert not m.step(views[i]).lost
+        assert np.array_equal(m._num, before), f"the filter learnt on frame {i}"
+    assert not m.step(views[3]).lost
+    assert not np.array_equal(m._num, before)
+    # the compounded rate: the same frame learnt once with frames=3 and three times with frames=1
+    a = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    b = TargetModel(cfg, views[0], Rect(82, 102, 37, 37))
+    a._learn(views[1], frames=3)
+    for _ in range(3):
+        b._learn(views[1], frames=1)
+    assert np.allclose(a._num, b._num, rtol=1e-4, atol=1e-6)
+    assert np.allclose(a.colour.fg, b.colour.fg, rtol=1e-4, atol=1e-7)
+
+
+def test_confidence_ranks_frames_below_the_usual_levels_instead_of_saturating():
+    """The default confidence falls as soon as the PSR or the colour score drops below the target's own
+    usual level (the bench's right/wrong split needs a ranking, not 1.0 on nearly every frame)."""
+    m = TargetModel(ModelConfig(), scene(100, 120), Rect(82, 102, 37, 37))
+    m._levels_set, m._psr_avg, m._colour_avg = True, 15.0, 0.8
+    assert m._confidence(15.0, 0.8) == pytest.approx(1.0)
+    assert m._confidence(12.0, 0.8) == pytest.approx(0.8)  # 80 % of the usual PSR
+    assert m._confidence(12.0, 0.6) == pytest.approx(0.6)  # and 75 % of the usual colour score
+    assert m._confidence(30.0, 1.0) == pytest.approx(1.0)  # capped above
+    assert m._confidence(2.0, 0.8) < ModelConfig().lost  # a PSR of 2 against 15: lost
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 9), st.integers(1, 9), st.integers(0, 2 ** 32 - 1))
+def test_joint_colour_bin_is_each_channels_top_four_bits_b_g_r(h, w, seed):
+    from vision.colour_model import bin_index
+
+    p = np.random.default_rng(seed).integers(0, 256, (h, w, 3), dtype=np.uint8)
+    q = p.astype(np.int64) >> 4
+    want = q[..., 0] * 256 + q[..., 1] * 16 + q[..., 2]
+    assert np.array_equal(bin_index(p), want)
+    assert np.array_equal(bin_index(p[:, ::-1]), want[:, ::-1])  # a strided view too
