@@ -1,0 +1,81 @@
+"""Ground truth of a rendered frame: where each target is in the image and in the world."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.types import Intrinsics
+from fakes.kinematics import wrap_angle
+from fakes.screen_bounds import NEAR
+from fakes.world import CameraPose
+
+
+@dataclass(frozen=True)
+class TargetPixels:
+    """One target in one frame. `box` (x, y, w, h) bounds its visible pixels (None: none visible);
+    `centre` (u, v) is its true centre projected (None: behind the camera); `distance` m camera to
+    centre; `bearing` rad relative to the robot heading and `camera_bearing` relative to the optical
+    axis (+ left); `visible_fraction` of its in-image silhouette not hidden by something nearer.
+    For a person the coloured shirt (torso) is the target part. `speed` (m/s) is how fast it moves
+    over the floor at capture, `x`/`y` where it is in the world (m)."""
+
+    name: str
+    box: tuple[int, int, int, int] | None
+    centre: tuple[float, float] | None
+    distance: float
+    bearing: float
+    camera_bearing: float
+    visible_fraction: float
+    pixels: int
+    speed: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+
+
+@dataclass(frozen=True)
+class FrameTruth:
+    """Ground truth of one rendered frame, carried in `Frame.truth`."""
+
+    timestamp: float
+    camera: CameraPose
+    targets: tuple[TargetPixels, ...]
+
+    def target(self, name_or_index: str | int = 0) -> TargetPixels:
+        if isinstance(name_or_index, int):
+            return self.targets[name_or_index]
+        for t in self.targets:
+            if t.name == name_or_index:
+                return t
+        raise KeyError(f"no target named {name_or_index!r} in this frame")
+
+
+
+def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, target_ids: dict) -> FrameTruth:
+    cam = scene.camera
+    out = []
+    for i, tg in enumerate(scene.targets):
+        v = (tg.x - cam.x, tg.y - cam.y, tg.z - cam.z)
+        zc = v[0] * fwd[0] + v[1] * fwd[1] + v[2] * fwd[2]
+        centre = None
+        if zc > NEAR:
+            xc = v[0] * right[0] + v[1] * right[1] + v[2] * right[2]
+            yc = v[0] * down[0] + v[1] * down[1] + v[2] * down[2]
+            centre = (intr.cx + intr.fx * xc / zc, intr.cy + intr.fy * yc / zc)
+        box, frac, npx = None, 0.0, 0
+        if i in target_ids:
+            oid, x0, y0, x1, y1, sil = target_ids[i]
+            mask = ids[y0:y1, x0:x1] == oid
+            npx = int(np.count_nonzero(mask))
+            if npx:
+                rows = np.flatnonzero(mask.any(axis=1))
+                cols = np.flatnonzero(mask.any(axis=0))
+                box = (x0 + int(cols[0]), y0 + int(rows[0]), int(cols[-1] - cols[0] + 1),
+                       int(rows[-1] - rows[0] + 1))
+            frac = npx / sil if sil else 0.0
+        bearing = wrap_angle(math.atan2(v[1], v[0]) - scene.body_theta)
+        out.append(TargetPixels(tg.name, box, centre, math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2), bearing,
+                                wrap_angle(math.atan2(v[1], v[0]) - cam.yaw), frac, npx, tg.speed, tg.x, tg.y))
+    return FrameTruth(scene.time, cam, tuple(out))
