@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -53,7 +54,11 @@ class FrameTruth:
 
 
 
-def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, target_ids: dict) -> FrameTruth:
+def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, target_ids: dict,
+                distort: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+                ) -> FrameTruth:
+    """Each target's box and centre in the image (through the lens's `distort` of ideal pixel positions, if
+    any), its distance and bearings, from the id buffer the renderer drew (ideal, undistorted pixels)."""
     cam = scene.camera
     out = []
     for i, tg in enumerate(scene.targets):
@@ -64,12 +69,23 @@ def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, targ
             xc = v[0] * right[0] + v[1] * right[1] + v[2] * right[2]
             yc = v[0] * down[0] + v[1] * down[1] + v[2] * down[2]
             centre = (intr.cx + intr.fx * xc / zc, intr.cy + intr.fy * yc / zc)
+            if distort is not None:
+                cu, cv = distort(np.array(centre[0]), np.array(centre[1]))
+                centre = (float(cu), float(cv))
         box, frac, npx = None, 0.0, 0
         if i in target_ids:
             oid, x0, y0, x1, y1, sil = target_ids[i]
             mask = ids[y0:y1, x0:x1] == oid
             npx = int(np.count_nonzero(mask))
-            if npx:
+            if npx and distort is not None:  # where the lens puts the silhouette's pixels
+                ys, xs = np.nonzero(mask)
+                us, vs = distort(xs + x0, ys + y0)
+                bx0 = min(max(int(np.rint(us.min())), 0), intr.width - 1)
+                by0 = min(max(int(np.rint(vs.min())), 0), intr.height - 1)
+                bx1 = min(max(int(np.rint(us.max())), bx0), intr.width - 1)
+                by1 = min(max(int(np.rint(vs.max())), by0), intr.height - 1)
+                box = (bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1)
+            elif npx:
                 rows = np.flatnonzero(mask.any(axis=1))
                 cols = np.flatnonzero(mask.any(axis=0))
                 box = (x0 + int(cols[0]), y0 + int(rows[0]), int(cols[-1] - cols[0] + 1),

@@ -25,6 +25,8 @@ import numpy as np
 
 from core.types import Intrinsics
 from fakes import shapes
+from fakes.camera_model import CameraModel
+from fakes.kinematics import wrap_angle
 from fakes.world import CameraPose, SimTarget, World
 from fakes.world_file import ObstacleSpec, OccluderSpec
 
@@ -34,6 +36,20 @@ from fakes.scene_objects import static_objects, target_objects
 from fakes.screen_bounds import corners, hull_box, screen_box
 
 __all__ = ["CameraEffect", "FrameTruth", "Renderer", "Scene", "TargetPixels"]
+
+_SHININESS = 40.0  # Blinn-Phong exponent of a ball's highlight: a small, bright spot like a plastic ball's
+
+
+def project(cam: CameraPose, intr: Intrinsics, p: tuple[float, float, float]) -> tuple[float, float] | None:
+    """Pinhole pixel (u, v) of world point `p` seen from `cam`, None behind the camera."""
+    cy_, sy_, cp, sp = math.cos(cam.yaw), math.sin(cam.yaw), math.cos(cam.pitch), math.sin(cam.pitch)
+    v = (p[0] - cam.x, p[1] - cam.y, p[2] - cam.z)
+    zc = v[0] * cp * cy_ + v[1] * cp * sy_ + v[2] * sp
+    if zc <= 1e-3:
+        return None
+    xc = v[0] * sy_ - v[1] * cy_
+    yc = v[0] * sp * cy_ + v[1] * sp * sy_ - v[2] * cp
+    return intr.cx + intr.fx * xc / zc, intr.cy + intr.fy * yc / zc
 
 
 @dataclass(frozen=True)
@@ -57,12 +73,14 @@ class Scene:
     occluders: tuple[OccluderSpec, ...]
     light_gain: float
     noise_offset: int | None
+    # the camera's own motion over the last frame interval: (vx, vy, vz) m/s and (yaw, pitch) rates rad/s
+    camera_motion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-# A camera effect takes the composited frame (float32 BGR, H x W x 3, linear 0..255 before noise and
-# quantisation) and the scene it shows, and returns the frame (in place or new; the array it is given is
-# reused for the next frame, so an effect that keeps state copies what it keeps). Effects run in order
-# on every drawn frame, after compositing and before the sensor noise; see `Renderer.effects`.
+# A camera effect takes the frame (float32 BGR, H x W x 3, 0..255, exposed, blurred and distorted by the
+# camera model, before noise and quantisation) and the scene it shows, and returns the frame (in place or
+# new; the array it is given is reused for the next frame, so an effect that keeps state copies what it
+# keeps). Effects run in order on every drawn frame, before the sensor noise; see `Renderer.effects`.
 CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
 
 
@@ -83,12 +101,8 @@ class Renderer:
         self._grid_cache: dict[float, tuple[np.ndarray, np.ndarray, Intrinsics]] = {}
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
-        n = self.width * self.height * 3
-        self._noise_extra = max(1024, n // 2)
-        sigma = world.spec.camera_noise.sigma
-        # A bank of noise drawn once; each frame uses a random window of it (cheap, still seeded).
-        self._noise = (world.noise_rng.standard_normal(n + self._noise_extra, dtype=np.float32) * sigma
-                       if sigma > 0 else None)
+        self.camera = CameraModel(world.spec, self.width, self.height, world.noise_rng)
+        self._prev_capture: tuple[float, CameraPose] | None = None
 
     @property
     def intrinsics(self) -> Intrinsics:
@@ -121,15 +135,27 @@ class Renderer:
     def capture(self, now: float) -> Scene:
         """The moving world as this frame sees it at `now` s (cheap); `draw` turns it into the picture."""
         w = self.world
-        off = int(w.noise_rng.integers(0, self._noise_extra)) if self._noise is not None else None
-        return Scene(now, w.camera_pose(), float(w.head.zoom), w.body.theta, tuple(replace(t) for t in w.targets),
-                     tuple(w.active_obstacles()), tuple(w.active_occluders()), float(w.light_gain(now)), off)
+        cm = self.camera
+        off = int(w.noise_rng.integers(0, cm.noise_extra)) if cm.noise_bank is not None else None
+        pose = w.camera_pose()
+        motion = (0.0, 0.0, 0.0, 0.0, 0.0)
+        prev = self._prev_capture
+        if prev is not None and now > prev[0]:
+            dt, p = now - prev[0], prev[1]
+            motion = ((pose.x - p.x) / dt, (pose.y - p.y) / dt, (pose.z - p.z) / dt,
+                      wrap_angle(pose.yaw - p.yaw) / dt, (pose.pitch - p.pitch) / dt)
+        self._prev_capture = (now, pose)
+        return Scene(now, pose, float(w.head.zoom), w.body.theta, tuple(replace(t) for t in w.targets),
+                     tuple(w.active_obstacles()), tuple(w.active_occluders()), float(w.light_gain(now)), off, motion)
 
     def draw(self, scene: Scene) -> tuple[np.ndarray, np.ndarray, FrameTruth]:
-        """Ray-cast, composite, apply the camera effects, add sensor noise and quantise one captured scene.
+        """Ray-cast and composite one captured scene, then put it through the camera (`fakes.camera_model`).
 
         The static layer (room, obstacles, occluders, distractors) is reused while the camera and
         the set of objects stand still; only the targets are drawn into a copy of it every frame.
+        Camera order: exposure, white balance and vignetting (folded into the compositing), specular
+        highlights, metering for the next frame's exposure, motion blur and defocus, lens distortion,
+        the `effects`, sensor noise and quantisation, JPEG.
         """
         cam = scene.camera
         a, b, intr = self._grid(scene.zoom)
@@ -149,30 +175,94 @@ class Renderer:
 
         zbuf, ids, shade, palette = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
         target_ids: dict[int, tuple[int, int, int, int, int, int]] = {}  # target idx -> id, box, silhouette
+        highlights: list[tuple[tuple[slice, slice], int, np.ndarray]] = []
         for obj in target_objects(scene):
-            drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, shade, palette)
+            gloss = scene.targets[obj[3]].spec.gloss if obj[3] >= 0 and obj[0] == "sphere" else 0.0
+            drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, shade, palette,
+                               gloss, highlights)
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
 
-        img = self._composite(palette, ids, np.multiply(shade, np.float32(scene.light_gain), out=B["gain"]), B)
+        cm = self.camera
+        t_exp, _gain = cm.exposure_split()
+        sigma_table = cm.sigma_table() if cm.noise_bank is not None else None
+        gains = cm.channel_gains()
+        light = np.float32(scene.light_gain)
+        if cm.vignette is not None:
+            gain_map = cv2.multiply(shade, cm.vignette, dst=B["gain"], scale=float(light))
+        else:
+            gain_map = np.multiply(shade, light, out=B["gain"])
+        img = self._composite(palette, ids, gain_map, B, gains)
+        for sub, oid, spec_ in highlights:  # white light off a glossy ball, after any nearer object is drawn
+            keep = ids[sub] == oid
+            if keep.any():
+                region = img[sub]
+                vig = cm.vignette[sub] if cm.vignette is not None else np.float32(1.0)
+                lift = (spec_ * keep * vig * light * np.float32(255.0))[:, :, None] * gains.astype(np.float32)
+                np.add(region, lift, out=region)
+        cm.meter(img, scene.time)
+        img = self._blur(img, scene, cam, intr, t_exp, ids, target_ids)
+        if cm.lens.active:
+            img = cm.distort_image(img, intr)
+            zbuf = cm.distort_image(zbuf, intr, cv2.INTER_NEAREST)
         for effect in self.effects:
             img = effect(img, scene)
-        if scene.noise_offset is not None:
-            off = scene.noise_offset
-            out = cv2.add(img, self._noise[off:off + img.size].reshape(img.shape), dtype=cv2.CV_8U)
-        else:
-            out = cv2.convertScaleAbs(img)  # img >= 0: rounds and saturates to uint8
-        truth = frame_truth(scene, fwd, right, down, intr, ids, target_ids)
+        out = cm.quantise(img, scene.noise_offset if sigma_table is not None else None, sigma_table)
+        distort = (lambda u, v: cm.lens.distort(u, v, intr)) if cm.lens.active else None
+        truth = frame_truth(scene, fwd, right, down, intr, ids, target_ids, distort)
         return out, zbuf, truth
 
+    def _blur(self, img: np.ndarray, scene: Scene, cam: CameraPose, intr: Intrinsics, t_exp: float,
+              ids: np.ndarray, target_ids: dict) -> np.ndarray:
+        """Motion blur and defocus: the whole frame by the camera's turn, each target by its own image motion."""
+        cm = self.camera
+        vx, vy, vz, w_yaw, w_pitch = scene.camera_motion
+        du, dv = intr.fx * w_yaw * t_exp, intr.fy * w_pitch * t_exp
+        kb = cm.blur_kernels(du, dv)
+        out = img if kb is None else cv2.sepFilter2D(img, -1, kb[0], kb[1], borderType=cv2.BORDER_REFLECT)
+        if not cm.spec.motion_blur or not target_ids:
+            return out
+        then = CameraPose(cam.x - vx * t_exp, cam.y - vy * t_exp, cam.z - vz * t_exp, cam.yaw - w_yaw * t_exp,
+                          cam.pitch - w_pitch * t_exp)
+        for idx, (oid, x0, y0, x1, y1, _sil) in target_ids.items():
+            tg = scene.targets[idx]
+            vtx, vty = tg.speed * math.cos(tg.heading), tg.speed * math.sin(tg.heading)
+            p1 = project(cam, intr, (tg.x, tg.y, tg.z))
+            p0 = project(then, intr, (tg.x - vtx * t_exp, tg.y - vty * t_exp, tg.z))
+            if p0 is None or p1 is None:
+                continue
+            tu, tv = p1[0] - p0[0], p1[1] - p0[1]
+            if abs(abs(tu) - abs(du)) < 0.5 and abs(abs(tv) - abs(dv)) < 0.5:
+                continue  # the frame's own blur is the target's
+            kt = cm.blur_kernels(tu, tv)
+            if kt is None:
+                continue
+            px, py = len(kt[0]) // 2 + 1, len(kt[1]) // 2 + 1
+            X0, Y0 = max(0, x0 - px), max(0, y0 - py)
+            X1, Y1 = min(self.width, x1 + px), min(self.height, y1 + py)
+            if out is img:
+                out = img.copy()
+            sub = (slice(Y0, Y1), slice(X0, X1))
+            mask = (ids[sub] == oid).astype(np.float32)
+            if not mask.any():
+                continue
+            fg = cv2.sepFilter2D(img[sub] * mask[:, :, None], -1, kt[0], kt[1], borderType=cv2.BORDER_REPLICATE)
+            alpha = cv2.sepFilter2D(mask, -1, kt[0], kt[1], borderType=cv2.BORDER_REPLICATE)
+            out[sub] = fg + (1.0 - alpha)[:, :, None] * out[sub]
+        return out
+
     @staticmethod
-    def _composite(palette, ids: np.ndarray, gain: np.ndarray, B: dict[str, np.ndarray]) -> np.ndarray:
+    def _composite(palette, ids: np.ndarray, gain: np.ndarray, B: dict[str, np.ndarray],
+                   channel_gains: np.ndarray | None = None) -> np.ndarray:
         """palette[ids] * gain per pixel and channel (float32 BGR): one 256-entry table per channel.
 
         cv2.LUT gathers a channel several times faster than numpy's take of palette rows, and each
         product is the same float32 multiplication, so the frame is the same to the bit.
+        `channel_gains` (BGR: light colour, exposure, white balance) scale the palette first.
         """
         pal = np.asarray(palette, np.float32)
+        if channel_gains is not None:
+            pal = pal * np.asarray(channel_gains, np.float32)[None, :]
         if len(pal) > 256:  # more objects than a table holds: the general gather
             img = np.take(pal, ids, axis=0, out=B["img"])
             return cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
@@ -197,7 +287,7 @@ class Renderer:
                tuple(i for i, oc in enumerate(w.spec.occluders) if oc in scene.occluders))
         if self._static is None or self._static[0] != key:
             palette = background_palette(w.spec)
-            zbuf, ids, shade = room_surfaces(w.spec, self._buffers((self.height, self.width)), o, *rays)
+            zbuf, ids, shade = room_surfaces(w.spec, self._buffers((self.height, self.width)), o, *rays, seed=w.seed)
             for obj in static_objects(scene, w.spec):
                 self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette)
             self._static = (key, zbuf, ids, shade, palette)
@@ -207,8 +297,13 @@ class Renderer:
         np.copyto(B["frame_shade"], shade)
         return zbuf.copy(), B["frame_ids"], B["frame_shade"], list(palette)
 
-    def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette):
-        """Z-buffer one primitive into the buffers inside its screen box; (id, box, silhouette pixels) or None."""
+    def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette, gloss: float = 0.0,
+              highlights: list | None = None):
+        """Z-buffer one primitive into the buffers inside its screen box; (id, box, silhouette pixels) or None.
+
+        A glossy primitive (`gloss` > 0) also appends (sub-box, id, specular term) to `highlights`:
+        Blinn-Phong, the half-vector between the light and the view direction (exponent `_SHININESS`).
+        """
         kind, params, colour, _tidx, centre, radius = obj
         if kind in ("sphere", "disc"):
             box = self._screen_box(cam, *axes, intr, centre, radius)
@@ -233,6 +328,14 @@ class Renderer:
             np.copyto(zbuf[sub], t, where=hit)  # in place, through the views
             np.copyto(ids[sub], np.int16(oid), where=hit)
             np.copyto(shade[sub], lam, where=hit, casting="same_kind")
+            if gloss > 0 and highlights is not None:
+                sx, sy, sz = dx[sub], dy[sub], dz[sub]
+                inv = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)  # the view direction is -ray
+                hx, hy, hz = LIGHT[0] - sx * inv, LIGHT[1] - sy * inv, LIGHT[2] - sz * inv
+                with np.errstate(invalid="ignore"):
+                    nh = (nx * hx + ny * hy + nz * hz) / np.sqrt(hx * hx + hy * hy + hz * hz)
+                    spec_ = np.where(hit, gloss * np.power(np.clip(nh, 0.0, 1.0), _SHININESS), 0.0)
+                highlights.append((sub, oid, spec_.astype(np.float32)))
         return oid, x0, y0, x1, y1, silhouette
 
     def _hull_box(self, cam, fwd, right, down, intr, pts: np.ndarray):
@@ -254,7 +357,7 @@ class Renderer:
         buf = self._work.get(shape)
         if buf is None:
             f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "dz", "gain",
-                   "frame_shade")
+                   "frame_shade", "mapx", "mapy", "grain", "tex")
             buf = {k: np.empty(shape, np.float32) for k in f32}
             buf.update({k: np.empty(shape, np.int16) for k in ("wall_x", "walls", "flat")})
             buf.update({k: np.empty(shape, np.int32) for k in ("i1", "i2")})

@@ -1,13 +1,16 @@
 """The room box seen from inside: which surface each pixel ray leaves through, and its shading.
 
 Floor (checker or plain), four walls (a faint panel pattern), ceiling and cliffs, as palette ids and
-a per-pixel shade factor; each surface's own normal shading is folded into its palette row.
+a per-pixel shade factor; each surface's own normal shading is folded into its palette row, and a
+photo-like grain (`fakes.textures`, keys `room.floor.grain` and `room.wall_grain`) modulates the shade.
 """
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
+
+from fakes.textures import TEXELS, TILE_M, grain_texture
 
 LIGHT = np.array([0.35, -0.25, 0.90]) / np.linalg.norm([0.35, -0.25, 0.90])  # from above, a little east
 CLIFF = (15, 15, 15)
@@ -22,7 +25,7 @@ def bgr(rgb) -> tuple[float, float, float]:
     return float(rgb[2]), float(rgb[1]), float(rgb[0])
 
 
-def room_surfaces(spec, B: dict[str, np.ndarray], o, dx, dy, dz):
+def room_surfaces(spec, B: dict[str, np.ndarray], o, dx, dy, dz, seed: int = 0):
     """Exit point of each ray from the room box: floor (checker), walls (panelled), ceiling.
 
     Each surface has a fixed normal, so its shading is folded into its palette row
@@ -128,7 +131,42 @@ def room_surfaces(spec, B: dict[str, np.ndarray], o, dx, dy, dz):
             cv2.LUT(code.view(np.uint8), SHADE_LUT, dst=shade[Wr])
     else:
         shade.fill(1.0)
+    if room.floor.grain > 0 or room.wall_grain > 0:
+        _grain(room, B, t, on_x, on_z, oz, seed)
     return t, ids, shade
+
+
+def _grain(room, B: dict[str, np.ndarray], t, on_x, on_z, oz: float, seed: int) -> None:
+    """Multiply the shade by the procedural texture (`fakes.textures`) where each ray leaves the room.
+
+    Texture coordinates are the hit point on its surface: (x, y) on the floor and ceiling, (along the
+    wall, height) on a wall; one tile of the texture covers `TILE_M` m and repeats without a seam.
+    """
+    hx, hy, shade = B["hx"], B["hy"], B["shade"]
+    hz, mx, my, s, tmp = B["hz"], B["mapx"], B["mapy"], B["grain"], B["tmp"]
+    np.add(np.multiply(t, B["dz2"], out=hz), oz, out=hz)
+    k = np.float32(TEXELS / TILE_M)
+    # x-walls (west, east) run along y: u = y there, else x
+    wall_along_y = np.greater(on_x, on_z, out=B["b1"])
+    np.subtract(hy, hx, out=mx)
+    np.multiply(mx, wall_along_y, out=mx)
+    mx += hx
+    mx *= k
+    # v: y on the floor and ceiling, height (shifted so walls and floor do not share a patch) on the walls
+    np.add(hz, np.float32(0.37 * TILE_M), out=tmp)
+    np.subtract(hy, tmp, out=my)
+    np.multiply(my, on_z, out=my)
+    my += tmp
+    my *= k
+    tex = cv2.remap(grain_texture(seed), mx, my, cv2.INTER_LINEAR, dst=B["tex"], borderMode=cv2.BORDER_WRAP)
+    floor = np.less(B["dz2"], 0.0, out=B["b1"])
+    floor &= on_z
+    np.multiply(floor, np.float32(room.floor.grain - room.wall_grain), out=s)
+    s += np.float32(room.wall_grain)
+    cv2.multiply(tex, s, dst=tex)
+    tex += np.float32(1.0)
+    np.maximum(tex, np.float32(0.05), out=tex)
+    cv2.multiply(shade, tex, dst=shade)
 
 
 

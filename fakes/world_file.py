@@ -50,6 +50,8 @@ class Floor:
     colour_a: Colour = spec((150, 140, 125), doc="first tile colour (plain floors use only this)")
     colour_b: Colour = spec((110, 100, 90), doc="second tile colour")
     tile: float = spec(0.5, gt=0.0, le=10.0, doc="tile edge length", unit="m")
+    grain: float = spec(0.25, ge=0.0, le=1.0, doc="strength of a photo-like procedural texture on the floor "
+                                                  "(0: flat tiles)")
 
     def __post_init__(self) -> None:
         _check_colour("colour_a", self.colour_a)
@@ -65,6 +67,8 @@ class Room:
     wall_colour: Colour = spec((185, 180, 170), doc="wall paint colour")
     wall_texture: bool = spec(True, doc="draw a faint panel pattern on the walls (gives motion cues)")
     ceiling_colour: Colour = spec((225, 225, 225), doc="ceiling colour")
+    wall_grain: float = spec(0.15, ge=0.0, le=1.0, doc="strength of a photo-like procedural texture on the walls "
+                                                      "and ceiling (0: flat paint)")
 
     def __post_init__(self) -> None:
         _check_colour("wall_colour", self.wall_colour)
@@ -98,6 +102,8 @@ class TargetSpec:
     yaw: float | None = spec(None, doc="disc only: fixed direction its face points (null: always faces "
                                         "the camera)", unit="rad")
     solid: bool = spec(False, doc="blocks the robot body and sonar (e.g. a person)")
+    gloss: float = spec(0.5, ge=0.0, le=1.0, doc="ball only: strength of the specular highlight of the light "
+                                                  "(0: matte)")
     appear_at: float = spec(0.0, ge=0.0, doc="exists from this time", unit="s")
     disappear_at: float | None = spec(None, ge=0.0, doc="gone from this time (null: never)", unit="s")
     path: PathSpec = spec(default_factory=PathSpec, doc="scripted motion")
@@ -178,12 +184,61 @@ class Lighting:
     brightness: float = spec(1.0, ge=0.0, le=4.0, doc="overall gain on every colour")
     ambient: float = spec(0.45, ge=0.0, le=1.0, doc="share of light that does not depend on surface angle")
     drift: Drift = spec(default_factory=Drift, doc="slow sinusoidal brightness change")
+    colour: tuple[float, float, float] = spec((1.0, 1.0, 1.0), doc="illuminant colour as [r, g, b] gains "
+                                                                   "(warm light: [1.0, 0.9, 0.75])")
+
+    def __post_init__(self) -> None:
+        if not all(0.05 <= c <= 4.0 for c in self.colour):
+            raise ValueError(f"colour: {list(self.colour)} has a gain out of range, expected each 0.05..4.0")
 
 
 @dataclass(frozen=True)
 class CameraNoise:
-    sigma: float = spec(2.0, ge=0.0, le=100.0, doc="Gaussian noise per channel", unit="grey levels")
+    sigma: float = spec(2.0, ge=0.0, le=100.0, doc="read noise per channel at mid grey and unit gain (grows "
+                                                   "with the auto exposure's gain)", unit="grey levels")
+    shot: float = spec(2.5, ge=0.0, le=100.0, doc="photon shot noise per channel at mid grey and unit gain "
+                                                  "(grows with signal and gain)", unit="grey levels")
     seed: int | None = spec(None, doc="noise seed (null: the world's seed)")
+
+
+@dataclass(frozen=True)
+class AutoExposure:
+    enabled: bool = spec(True, doc="steer exposure time, then gain, so the image mean reaches `target` "
+                                   "(false: fixed unit exposure)")
+    target: float = spec(110.0, gt=0.0, lt=255.0, doc="image mean it steers to", unit="grey levels")
+    time_constant: float = spec(0.3, gt=0.0, le=30.0, doc="lag of the control loop", unit="s")
+    unit_exposure: float = spec(0.02, gt=0.0, le=1.0, doc="exposure time that shows brightness 1 at its colours",
+                                unit="s")
+    max_exposure: float = spec(0.033, gt=0.0, le=1.0, doc="longest exposure (a frame at 30 fps); past it the "
+                                                          "gain rises", unit="s")
+    max_gain: float = spec(8.0, ge=1.0, le=64.0, doc="highest analogue gain")
+
+
+@dataclass(frozen=True)
+class AutoWhiteBalance:
+    enabled: bool = spec(True, doc="grey-world white balance (false: the illuminant's colour shows)")
+    time_constant: float = spec(1.0, gt=0.0, le=60.0, doc="lag of the control loop", unit="s")
+    strength: float = spec(0.7, ge=0.0, le=1.0, doc="share of the grey-world correction applied")
+
+
+@dataclass(frozen=True)
+class LensDistortion:
+    k1: float = spec(-0.05, ge=-1.0, le=1.0, doc="radial distortion, r^2 term (negative: barrel)")
+    k2: float = spec(0.0, ge=-1.0, le=1.0, doc="radial distortion, r^4 term")
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    auto_exposure: AutoExposure = spec(default_factory=AutoExposure, doc="auto exposure with its lag")
+    auto_white_balance: AutoWhiteBalance = spec(default_factory=AutoWhiteBalance,
+                                                doc="auto white balance with its lag")
+    motion_blur: bool = spec(True, doc="blur along the image motion of the camera and each target during the "
+                                       "exposure")
+    defocus: float = spec(0.6, ge=0.0, le=10.0, doc="lens blur (Gaussian sigma; 0: sharp)", unit="px")
+    vignetting: float = spec(0.35, ge=0.0, le=0.9, doc="share of the light lost at the image corners")
+    distortion: LensDistortion = spec(default_factory=LensDistortion,
+                                      doc="radial lens distortion over the camera's own intrinsics")
+    jpeg_quality: int = spec(85, ge=0, le=100, doc="JPEG/MJPEG compression quality (0: uncompressed)")
 
 
 @dataclass(frozen=True)
@@ -216,6 +271,7 @@ class WorldSpec:
     distractors: list[DistractorSpec] = spec(default_factory=list, doc="coloured things that are not targets")
     lighting: Lighting = spec(default_factory=Lighting, doc="light")
     camera_noise: CameraNoise = spec(default_factory=CameraNoise, doc="image noise")
+    camera: CameraModel = spec(default_factory=CameraModel, doc="what the camera does to the picture")
     faults: list[FaultSpec] = spec(default_factory=list, doc="scripted device faults")
     cliffs: list[CliffSpec] = spec(default_factory=list, doc="floor areas that drop away")
 

@@ -11,6 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from core.types import Intrinsics
+from fakes.camera_model import noise_sigma_table
 from fakes.render import Renderer
 from fakes.world import World
 from fakes.world_file import DEFAULT_WORLD, load_world, world_from_dict
@@ -19,9 +20,21 @@ pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")  # no nan/inf l
 W, H, HFOV = 320, 240, math.radians(60)
 
 
+# The geometry tests look through an ideal camera (every effect of the camera model off, flat surfaces):
+# they check where things are drawn; tests/fakes/test_camera_model.py checks what the camera does.
+IDEAL_CAMERA = {"auto_exposure": {"enabled": False}, "auto_white_balance": {"enabled": False},
+                "motion_blur": False, "defocus": 0.0, "vignetting": 0.0, "distortion": {"k1": 0.0, "k2": 0.0},
+                "jpeg_quality": 0}
+IDEAL_OVERRIDES = ["camera.auto_exposure.enabled=false", "camera.auto_white_balance.enabled=false",
+                   "camera.motion_blur=false", "camera.defocus=0", "camera.vignetting=0", "camera.distortion.k1=0",
+                   "camera.jpeg_quality=0", "camera_noise.shot=0", "room.floor.grain=0", "room.wall_grain=0"]
+
+
 def _world(robot=(1.0, 3.0, 0.0), targets=(), noise=2.0, **extra) -> World:
-    data = {"robot": {"x": robot[0], "y": robot[1], "theta": robot[2]}, "targets": list(targets),
-            "camera_noise": {"sigma": noise}}
+    data = {"robot": {"x": robot[0], "y": robot[1], "theta": robot[2]},
+            "targets": [dict(t, gloss=t.get("gloss", 0.0)) for t in targets],
+            "camera_noise": {"sigma": noise, "shot": 0.0}, "camera": IDEAL_CAMERA,
+            "room": {"wall_grain": 0.0, "floor": {"grain": 0.0}}}
     data.update(extra)
     return World(world_from_dict(data), seed=3)
 
@@ -207,7 +220,10 @@ def test_noise_sigma_and_seeding():
     noisy = _world(noise=5.0)
     r = Renderer(noisy, 160, 120, HFOV)
     a, b = r.render(0.0)[0].astype(float), r.render(0.0)[0].astype(float)
-    assert np.std(a - b) == pytest.approx(5.0 * math.sqrt(2), rel=0.1)
+    # read noise only (shot 0, unit gain): 5 grey levels in the darks, less where the level is higher
+    clean = Renderer(_world(noise=0.0), 160, 120, HFOV).render(0.0)[0]
+    sigma = noise_sigma_table(5.0, 0.0, 1.0)[clean]
+    assert np.std(a - b) == pytest.approx(math.sqrt(2 * np.mean(sigma ** 2)), rel=0.1)
 
 
 def test_distractors_are_drawn_where_declared():
@@ -222,7 +238,7 @@ def test_distractors_are_drawn_where_declared():
 
 
 def test_cached_static_layer_gives_the_same_image_as_a_fresh_render():
-    spec = load_world(DEFAULT_WORLD, ["camera_noise.sigma=0"])
+    spec = load_world(DEFAULT_WORLD, ["camera_noise.sigma=0", "camera_noise.shot=0"])
     w = World(spec)
     r = Renderer(w, 160, 120, HFOV)
     r.render(0.0)

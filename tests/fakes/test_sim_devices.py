@@ -187,8 +187,10 @@ def test_camera_captures_at_its_rate_with_truth_and_depth():
 
 def test_camera_draws_only_the_frames_it_hands_out_and_each_equals_an_immediate_render():
     """30 fps read at 10 Hz: every frame is captured (counted, stamped, its noise drawn) but only the
-    read ones are drawn, and each is bit for bit the frame a renderer drawing at capture makes."""
-    spec = load_world(DEFAULT_WORLD)
+    read ones are drawn, and each is bit for bit the frame a renderer drawing at capture makes (with the
+    camera's exposure and white-balance loops held: they advance on the frames drawn, see
+    test_exposure_loop_advances_on_the_frames_drawn)."""
+    spec = load_world(DEFAULT_WORLD, ["camera.auto_exposure.enabled=false", "camera.auto_white_balance.enabled=false"])
     world, twin = World(spec), World(spec)
     clock = SimClock()
     eager = Renderer(twin, 80, 60, math.radians(60))
@@ -213,7 +215,7 @@ def test_camera_draws_only_the_frames_it_hands_out_and_each_equals_an_immediate_
 
 
 def test_camera_effects_run_on_the_composited_frame_of_each_drawn_frame_before_the_noise():
-    world = World(world_from_dict({"camera_noise": {"sigma": 0.0}}))
+    world = World(world_from_dict({"camera_noise": {"sigma": 0.0, "shot": 0.0}, "camera": {"jpeg_quality": 0}}))
     clock = SimClock()
     plain = Renderer(World(world.spec), 40, 30, 1.0).render(0.0)[0]
     seen = []
