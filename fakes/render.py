@@ -85,10 +85,14 @@ CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
 
 
 class Renderer:
-    """Draws `world` as seen by its camera; `zoom_ratio` is the focal-length multiplier at zoom 1."""
+    """Draws `world` as seen by its camera; `zoom_ratio` is the focal-length multiplier at zoom 1.
+
+    `depth=False` says nobody reads the depth image: it is then returned as drawn (ideal pinhole
+    pixels), not put through the lens like the colour image, which saves a remap per frame.
+    """
 
     def __init__(self, world: World, width: int, height: int, hfov: float, zoom_ratio: float = 4.0,
-                 effects: Sequence[CameraEffect] = ()) -> None:
+                 effects: Sequence[CameraEffect] = (), depth: bool = True) -> None:
         if width < 2 or height < 2:
             raise ValueError(f"Renderer: image must be at least 2 x 2 pixels, got {width} x {height}")
         if not 0.0 < hfov < math.pi:
@@ -98,6 +102,7 @@ class Renderer:
         self.hfov = float(hfov)
         self.zoom_ratio = float(zoom_ratio)
         self.effects: list[CameraEffect] = list(effects)
+        self.depth = bool(depth)
         self._grid_cache: dict[float, tuple[np.ndarray, np.ndarray, Intrinsics]] = {}
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
@@ -204,7 +209,8 @@ class Renderer:
         img = self._blur(img, scene, cam, intr, t_exp, ids, target_ids)
         if cm.lens.active:
             img = cm.distort_image(img, intr)
-            zbuf = cm.distort_image(zbuf, intr, cv2.INTER_NEAREST)
+            if self.depth:
+                zbuf = cm.distort_image(zbuf, intr, cv2.INTER_NEAREST)
         for effect in self.effects:
             img = effect(img, scene)
         out = cm.quantise(img, scene.noise_offset if sigma_table is not None else None, sigma_table)
@@ -357,7 +363,7 @@ class Renderer:
         buf = self._work.get(shape)
         if buf is None:
             f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "dz", "gain",
-                   "frame_shade", "mapx", "mapy", "grain", "tex")
+                   "frame_shade", "tex")
             buf = {k: np.empty(shape, np.float32) for k in f32}
             buf.update({k: np.empty(shape, np.int16) for k in ("wall_x", "walls", "flat")})
             buf.update({k: np.empty(shape, np.int32) for k in ("i1", "i2")})

@@ -141,33 +141,28 @@ def _grain(room, B: dict[str, np.ndarray], t, on_x, on_z, oz: float, seed: int) 
 
     Texture coordinates are the hit point on its surface: (x, y) on the floor and ceiling, (along the
     wall, height) on a wall; one tile of the texture covers `TILE_M` m and repeats without a seam.
+    Worked out on every second pixel and row and scaled up: the texture is smooth at that scale
+    (its finest detail is damped, `grain_texture`), and it costs a quarter.
     """
-    hx, hy, shade = B["hx"], B["hy"], B["shade"]
-    hz, mx, my, s, tmp = B["hz"], B["mapx"], B["mapy"], B["grain"], B["tmp"]
-    np.add(np.multiply(t, B["dz2"], out=hz), oz, out=hz)
+    shade = B["shade"]
+    h, w = shade.shape
+    q = (slice(0, h, 2), slice(0, w, 2))
+    hx, hy, tt = B["hx"][q], B["hy"][q], t[q]
+    dz, zq, xq = B["dz2"][q], on_z[q], on_x[q]
     k = np.float32(TEXELS / TILE_M)
-    # x-walls (west, east) run along y: u = y there, else x
-    wall_along_y = np.greater(on_x, on_z, out=B["b1"])
-    np.subtract(hy, hx, out=mx)
-    np.multiply(mx, wall_along_y, out=mx)
-    mx += hx
-    mx *= k
-    # v: y on the floor and ceiling, height (shifted so walls and floor do not share a patch) on the walls
-    np.add(hz, np.float32(0.37 * TILE_M), out=tmp)
-    np.subtract(hy, tmp, out=my)
-    np.multiply(my, on_z, out=my)
-    my += tmp
-    my *= k
-    tex = cv2.remap(grain_texture(seed), mx, my, cv2.INTER_LINEAR, dst=B["tex"], borderMode=cv2.BORDER_WRAP)
-    floor = np.less(B["dz2"], 0.0, out=B["b1"])
-    floor &= on_z
-    np.multiply(floor, np.float32(room.floor.grain - room.wall_grain), out=s)
-    s += np.float32(room.wall_grain)
-    cv2.multiply(tex, s, dst=tex)
-    tex += np.float32(1.0)
-    np.maximum(tex, np.float32(0.05), out=tex)
-    cv2.multiply(shade, tex, dst=shade)
-
+    hz = tt * dz + np.float32(oz)
+    # u: y on the x-walls (west, east), else x; v: y on the floor and ceiling, else height (shifted so
+    # walls and floor do not share a patch)
+    wall_along_y = xq > zq
+    mx = ((hx + (hy - hx) * wall_along_y) * k).astype(np.float32)
+    v_wall = hz + np.float32(0.37 * TILE_M)
+    my = ((v_wall + (hy - v_wall) * zq) * k).astype(np.float32)
+    tex = cv2.remap(grain_texture(seed), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+    floor = (dz < 0) & zq
+    strength = np.where(floor, np.float32(room.floor.grain), np.float32(room.wall_grain))
+    factor = np.maximum(tex * strength + np.float32(1.0), np.float32(0.05))
+    full = cv2.resize(factor, (w, h), dst=B["tex"], interpolation=cv2.INTER_LINEAR)
+    cv2.multiply(shade, full, dst=shade)
 
 
 def background_palette(spec) -> list[tuple[float, float, float]]:

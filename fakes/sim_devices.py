@@ -266,7 +266,8 @@ class SimCamera(FrameSource):
         return self._renderer
 
     def _open(self) -> None:
-        self._renderer = Renderer(self.world, self._size[0], self._size[1], self._hfov, self._zoom_ratio)
+        self._renderer = Renderer(self.world, self._size[0], self._size[1], self._hfov, self._zoom_ratio,
+                                  depth=self._depth)
 
     def poll(self, now: float) -> None:
         """Capture a frame if one is due (every 1/fps s); frozen or failed cameras capture nothing."""
