@@ -21,6 +21,9 @@ SHADE_LUT = np.zeros(256, np.float32)  # a 256-entry table, as cv2.LUT wants
 SHADE_LUT[:4] = [1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0]
 
 
+_HALF_TO_FULL = np.array([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]])  # full-image pixel (x, y) reads half-image (x/2, y/2)
+
+
 def bgr(rgb) -> tuple[float, float, float]:
     return float(rgb[2]), float(rgb[1]), float(rgb[0])
 
@@ -161,7 +164,9 @@ def _grain(room, B: dict[str, np.ndarray], t, on_x, on_z, oz: float, seed: int) 
     floor = (dz < 0) & zq
     strength = np.where(floor, np.float32(room.floor.grain), np.float32(room.wall_grain))
     factor = np.maximum(tex * strength + np.float32(1.0), np.float32(0.05))
-    full = cv2.resize(factor, (w, h), dst=B["tex"], interpolation=cv2.INTER_LINEAR)
+    # knots at the sampled (even) pixels: piecewise linear, so no odd/even pattern in the steps
+    full = cv2.warpAffine(factor, _HALF_TO_FULL, (w, h), dst=B["tex"], flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                          borderMode=cv2.BORDER_REPLICATE)
     cv2.multiply(shade, full, dst=shade)
 
 
