@@ -7,6 +7,8 @@ photo-like grain (`fakes.textures`, keys `room.floor.grain` and `room.wall_grain
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import cv2
 import numpy as np
 
@@ -22,6 +24,18 @@ SHADE_LUT[:4] = [1.0, np.float32(1.0) - np.float32(0.07), 0.75, 1.0]
 
 
 _HALF_TO_FULL = np.array([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]])  # full-image pixel (x, y) reads half-image (x/2, y/2)
+
+
+@lru_cache(maxsize=8)
+def _padded(seed: int) -> np.ndarray:
+    return np.pad(grain_texture(seed), ((0, 1), (0, 1)), mode="wrap")
+
+
+def _wrap(c: np.ndarray) -> np.ndarray:
+    """c mod TEXELS, in place (c >= 0: inside the room)."""
+    f = np.floor(c * np.float32(1.0 / TEXELS))
+    f *= np.float32(TEXELS)
+    return np.subtract(c, f, out=c)
 
 
 def bgr(rgb) -> tuple[float, float, float]:
@@ -160,7 +174,9 @@ def _grain(room, B: dict[str, np.ndarray], t, on_x, on_z, oz: float, seed: int) 
     mx = ((hx + (hy - hx) * wall_along_y) * k).astype(np.float32)
     v_wall = hz + np.float32(0.37 * TILE_M)
     my = ((v_wall + (hy - v_wall) * zq) * k).astype(np.float32)
-    tex = cv2.remap(grain_texture(seed), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+    # the tile repeats: coordinates wrapped into it here (cv2's BORDER_WRAP costs ten times the lookup),
+    # the texture padded by one wrapped texel so interpolation across the seam reads the other side
+    tex = cv2.remap(_padded(seed), _wrap(mx), _wrap(my), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     floor = (dz < 0) & zq
     strength = np.where(floor, np.float32(room.floor.grain), np.float32(room.wall_grain))
     factor = np.maximum(tex * strength + np.float32(1.0), np.float32(0.05))
