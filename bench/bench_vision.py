@@ -49,6 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
+from bench import confidence_fit  # noqa: E402
 from bench.sequences import Ball, Occluder, Scene  # noqa: E402
 from vision.acquire import TargetDetector  # noqa: E402
 from vision.colour import ColourClassConfig  # noqa: E402
@@ -200,6 +201,7 @@ class Score:
     lost: int = 0
     trusted: list[tuple[bool, bool]] = field(default_factory=list)  # per scored frame: (trusted, right)
     confidence: list[tuple[float, bool]] = field(default_factory=list)  # per scored frame: (confidence, right)
+    features: list[tuple[list[float], bool]] = field(default_factory=list)  # per scored frame with a model step
 
     @property
     def success(self) -> float:
@@ -272,6 +274,7 @@ def run_ours(seq: Sequence) -> Score:
     cfg = PerceptionConfig()
     score = Score()
     pipe = make_pipeline(cfg, seq.frames[0], seq.truth[0], 60.0, 0.0)
+    prev = pipe.model.last if pipe.model is not None else None
     for i in range(1, len(seq.frames)):
         t0 = time.thread_time()
         per = pipe.process(seq.frames[i], i / 30.0, seq=i)
@@ -286,6 +289,14 @@ def run_ours(seq: Sequence) -> Score:
         score.hits += right
         score.trusted.append((not is_lost(per, cfg.model.lost), right))
         score.confidence.append((0.0 if f is None or f.predicted else float(f.confidence), right))
+        st = pipe.model.last if pipe.model is not None else None
+        if st is not None and prev is not None:
+            size = math.sqrt(max(1, st.box.w * st.box.h))
+            change = size / math.sqrt(max(1, prev.box.w * prev.box.h))
+            step = math.hypot(st.centre[0] - prev.centre[0], st.centre[1] - prev.centre[1]) / size
+            score.features.append((confidence_fit.features(st.psr_ratio, st.colour_ratio, st.peak, change, step),
+                                   right))
+        prev = st
     return score
 
 
@@ -323,8 +334,10 @@ def ensure_contrib(argv: list[str]) -> int | None:
     if not py.exists():
         print(f"(making {BENCH_VENV} with opencv-contrib-python-headless=={version} for KCF and CSRT)", flush=True)
         subprocess.run([sys.executable, "-m", "venv", str(BENCH_VENV)], check=True)
+        import scipy  # the pipeline's track assignment needs it there too
+
         subprocess.run([str(py), "-m", "pip", "install", "-q", f"opencv-contrib-python-headless=={version}",
-                        f"numpy=={np.__version__}", "pyyaml"], check=True)
+                        f"numpy=={np.__version__}", f"scipy=={scipy.__version__}", "pyyaml"], check=True)
     env = dict(os.environ, ROBOT_BENCH_IN_VENV="1")
     return subprocess.call([str(py), str(Path(__file__).resolve()), *argv], env=env)
 
@@ -336,6 +349,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     lost_total = 0
     calib: list[tuple[bool, bool]] = []
     confs: list[tuple[float, bool]] = []
+    feats: list[tuple[str, list[float], bool]] = []
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
         scores = {"ours": run_ours(seq)}
@@ -348,6 +362,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
             lost_total += o.lost
             calib += o.trusted
             confs += o.confidence
+            feats += [(seq.name, x, ok) for x, ok in o.features]
             for name, sc in scores.items():
                 pooled[name] += sc.times
                 means[name].append(sc.success)
@@ -373,6 +388,31 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
           f"{100 * sum(right) / max(1, len(right)):.1f} % of them trusted; {len(wrong)} wrong, "
           f"{100 * (len(wrong) - sum(wrong)) / max(1, len(wrong)):.1f} % of them reported lost.")
     print(separation(confs, PerceptionConfig().model.lost))
+    for line in learnt_confidence(feats):
+        print(line)
+
+
+def learnt_confidence(feats: list[tuple[str, list[float], bool]]) -> list[str]:
+    """A logistic combination of the model's per-frame features, fitted offline, validated by leaving
+    each real sequence out in turn (bench/confidence_fit.py): what a learnt confidence would do on a
+    sequence it was not fitted to."""
+    names = [n for n, _, _ in feats]
+    y = np.array([ok for _, _, ok in feats], np.float64)
+    if len(set(names)) < 2 or y.min() == y.max():
+        return ["Learnt confidence: needs right and wrong frames on two sequences or more."]
+    x = np.array([v for _, v, _ in feats], np.float64)
+    out = []
+    for label, cols in (("PSR and colour ratios, peak", [0, 1, 2]), ("all five features", list(range(5)))):
+        lo = confidence_fit.leave_one_sequence_out(x[:, cols], y, names)
+        whole = confidence_fit.fit(x[:, cols], y)
+        s_all = whole.score(x[:, cols])
+        weights = ", ".join(f"{confidence_fit.FEATURES[c]} {w:+.2f}" for c, w in zip(cols, whole.w))
+        out.append(f"Learnt confidence ({label}; logistic, leave one sequence out, {lo.folds} folds): held-out "
+                   f"AUC {auc(list(lo.scores[lo.labels > 0]), list(lo.scores[lo.labels <= 0])):.3f}, at each "
+                   f"fold's own threshold {100 * lo.right_kept:.1f} % of right frames kept, "
+                   f"{100 * lo.wrong_flagged:.1f} % of wrong ones flagged; fitted on all: AUC "
+                   f"{auc(list(s_all[y > 0]), list(s_all[y <= 0])):.3f} (standardised weights: {weights}).")
+    return out
 
 
 def auc(right: list[float], wrong: list[float]) -> float:

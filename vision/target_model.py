@@ -62,6 +62,11 @@ class ModelStep:
     psr: float
     colour: float  # colour factor 0..1
     lost: bool
+    # the PSR and the colour score over their usual levels (uncapped: 1 = as usual), and the merged
+    # response's peak: what the confidence is made of, kept for calibrating it offline (bench_vision)
+    psr_ratio: float = 1.0
+    colour_ratio: float = 1.0
+    peak: float = 1.0
 
 
 class TargetModel:
@@ -315,7 +320,7 @@ class TargetModel:
         new = (centre[0] + dx * step, centre[1] + dy * step)
         colour = float(col[py, px])
         conf = self._confidence(psr, colour)
-        return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col)
+        return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col, float(merged[py, px]))
 
     def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int) -> tuple[float, float]:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
@@ -342,13 +347,19 @@ class TargetModel:
         """
         if not math.isfinite(psr):
             return 0.0
+        q_psr, q_col = self._ratios(psr, colour)
+        return min(1.0, q_psr) * min(1.0, q_col)
+
+    def _ratios(self, psr: float, colour: float) -> tuple[float, float]:
+        """The PSR and the colour score over their usual levels (times `psr_fall`), uncapped."""
+        if not math.isfinite(psr):
+            return 0.0, 0.0
         if not self._levels_set:
             self._psr_avg, self._colour_avg = psr, max(colour, 1e-3)
             self._levels_set = True
         ref = min(self._psr_avg, self.cfg.psr_full)
-        q_psr = min(1.0, psr / max(ref * self.cfg.psr_fall, 1e-6))
-        q_col = min(1.0, colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
-        return q_psr * q_col
+        return (psr / max(ref * self.cfg.psr_fall, 1e-6),
+                colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
 
     def _note_confident(self, psr: float, colour: float) -> None:
         r = self.cfg.confidence_rate
@@ -368,6 +379,7 @@ class TargetModel:
         if self.lost:
             return self._search(image, candidates)
         f = self._evaluate(image, self.centre)
+        ratios = self._ratios(f.psr, f.colour)  # against the levels before this frame counts
         self.centre = self._clamp(f.centre)
         if f.confidence >= self.cfg.lost:
             self._note_confident(f.psr, f.colour)
@@ -384,7 +396,7 @@ class TargetModel:
             self.lost_frames = 0
         else:
             self._lose()
-        self.last = ModelStep(self.box, self.centre, f.confidence, f.psr, f.colour, self.lost)
+        self.last = ModelStep(self.box, self.centre, f.confidence, f.psr, f.colour, self.lost, *ratios, f.peak)
         return self.last
 
     def _rescale(self, image: np.ndarray) -> int | None:
@@ -475,11 +487,11 @@ class TargetModel:
         for c in starts:
             f = self._evaluate(image, c)
             if best is None or f.confidence > best[1]:
-                best = (self._clamp(f.centre), f.confidence, f.psr, f.colour)
+                best = (self._clamp(f.centre), f.confidence, f.psr, f.colour, f.peak)
             if f.confidence >= cfg.relock:
                 break
         assert best is not None
-        new, conf, psr, colour = best
+        new, conf, psr, colour, peak = best
         if conf >= cfg.relock:
             t = self._tentative
             near = t is not None and math.hypot(new[0] - t[0], new[1] - t[1]) <= 0.5 * max(self.size)
@@ -491,12 +503,13 @@ class TargetModel:
                 self._rescale(image)
                 self._learn(image)
                 self._unlearnt = 0
-                self.last = ModelStep(self.box, self.centre, conf, psr, colour, False)
+                self.last = ModelStep(self.box, self.centre, conf, psr, colour, False, *self._ratios(psr, colour), peak)
                 return self.last
             self._tentative = new
         else:
             self._tentative = None
-        self.last = ModelStep(self.box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True)
+        self.last = ModelStep(self.box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True,
+                              *self._ratios(psr, colour), peak)
         return self.last
 
 
@@ -524,6 +537,7 @@ class _Found:
     zf: np.ndarray
     shift: tuple[float, float]  # the target's offset from the window centre, cells
     colour_map: np.ndarray
+    peak: float = 1.0  # the merged response's peak
 
 
 _PSR_CAP = 100.0  # a response with no sidelobe to speak of (an unchanged synthetic frame) scores this

@@ -209,3 +209,16 @@ def test_joint_colour_bin_is_each_channels_top_four_bits_b_g_r(h, w, seed):
     want = q[..., 0] * 256 + q[..., 1] * 16 + q[..., 2]
     assert np.array_equal(bin_index(p), want)
     assert np.array_equal(bin_index(p[:, ::-1]), want[:, ::-1])  # a strided view too
+
+
+def test_step_reports_what_its_confidence_is_made_of():
+    """Each tracked step carries the uncapped PSR and colour ratios against the usual levels and the
+    merged peak (the bench fits a learnt confidence on them): the confidence is their capped product."""
+    m = TargetModel(ModelConfig(), scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 8):
+        s = m.step(scene(100 + 2 * i, 120))
+        assert s.confidence == pytest.approx(min(1.0, s.psr_ratio) * min(1.0, s.colour_ratio), rel=1e-6)
+        assert 0.0 < s.peak <= 1.5
+    for _ in range(3):  # no target: the colour score falls far below its usual level, also while searching
+        gone = m.step(room())
+        assert gone.lost and min(1.0, gone.psr_ratio) * min(1.0, gone.colour_ratio) < ModelConfig().lost
