@@ -128,6 +128,7 @@ class World:
         self._paths = [ScriptedPath(t.path) for t in spec.targets]
         self.targets = [SimTarget(t.name, t.shape, t.colour, t.size, t) for t in spec.targets]
         self._contacts: tuple[float, ...] = ()
+        self._clearance: tuple[float, float, float, float] | None = None  # (time, x, y, distance) of the last
         self._solids_at: float | None = None
         self._solids: tuple[tuple, tuple, tuple, tuple] = ((), (), (), ())
         self._update_targets()
@@ -237,10 +238,26 @@ class World:
     def _compute_contacts(self) -> tuple[float, ...]:
         b = self.body
         out = []
+        nearest = math.inf
         for dist, px, py in self._closest_points(b.x, b.y):
+            nearest = min(nearest, dist)
             if dist <= b.radius + CONTACT_MARGIN:
                 out.append(wrap_angle(math.atan2(py - b.y, px - b.x) - b.theta))
+        self._clearance = (self.time, b.x, b.y, nearest)
         return tuple(out)
+
+    def clearance(self) -> float:
+        """Distance (m) from the body's centre to the nearest wall or solid footprint now (< 0: inside one).
+
+        Why: a range sensor mounted `m` m from the centre cannot read under `d` unless something lies
+        within `d + m` of the centre, so a caller that needs only "is anything under d?" (the summary's
+        stop-latency hazard, every physics step) can skip casting rays while this is larger. Kept from
+        the contact pass at the end of each step; recomputed if the body was moved since.
+        """
+        b, c = self.body, self._clearance
+        if c is None or c[0] != self.time or c[1] != b.x or c[2] != b.y:
+            return min(dist for dist, _, _ in self._closest_points(b.x, b.y))
+        return c[3]
 
     @staticmethod
     def _blocked(contacts: tuple[float, ...]) -> tuple[bool, bool]:

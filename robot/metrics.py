@@ -242,6 +242,11 @@ class StopLatency:
         b = self.world.body
         if any(abs(a) < math.pi / 2 for a in self.world.contacts()):
             return True
+        clearance = getattr(self.world, "clearance", None)
+        if clearance is not None and self.mounts:
+            reach = max(math.hypot(r.x, r.y) for r in self.mounts)
+            if clearance() > self.stop_distance + reach:
+                return False  # nothing within reach of any sensor: no ray can read under stop_distance
         c, s = math.cos(b.theta), math.sin(b.theta)
         for r in self.mounts:
             if abs(math.remainder(r.angle, 2 * math.pi)) > self.cone:

@@ -300,3 +300,22 @@ def test_obstacle_hidden_from_sonar_still_blocks_the_body() -> None:
         hidden.step(0.01)
     assert hidden.body.x < 1.9 - hidden.body.radius + 0.02
     assert hidden.contacts()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.25, 7.75), st.floats(0.25, 5.75), st.sampled_from([0.0, 6.0]))
+def test_clearance_is_the_distance_to_the_nearest_wall_or_solid(x, y, t):
+    """No ray from inside a disc of radius clearance() around the body's centre can hit anything closer
+    than its edge: the disc reaches the nearest solid, and holds none."""
+    w = _world(_SOLIDS)
+    w.step(t)
+    w.body.x, w.body.y = x, y  # moved from the outside: the value kept from the step must not be used
+    c = w.clearance()
+    walls = min(x, 8.0 - x, y, 6.0 - y)
+    assert c <= walls + 1e-12
+    for a in np.linspace(-math.pi, math.pi, 73):
+        d = w.raycast(x, y, float(a), 100.0)
+        assert d is None or d >= c - 1e-9  # sonar sees a subset of the solids: never nearer than clearance
+    if c > w.body.radius + 0.01:  # a step does not push the body out of anything: it stays put
+        w.step(0.0)
+        assert (w.body.x, w.body.y) == (x, y) and w.clearance() == c  # the value the step's contact pass kept

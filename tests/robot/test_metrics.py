@@ -101,3 +101,40 @@ def test_printed_summary_names_the_new_figures():
     s = _run([(True, 40, 0.3)] * 4 + [(False, 0, 0.3)] * 2 + [(True, 40, 0.3)] * 2)
     text = format_summary(s)
     assert "in view 75 %" in text and "re-acquired 1x" in text and "0.20-0.40 m/s" in text
+
+
+def test_stop_latency_hazard_shortcut_agrees_with_casting_every_ray():
+    """The clearance shortcut (no ray cast while nothing is within reach) never changes the hazard."""
+    import math as _m
+
+    from core.types import RangeReading
+    from fakes.world import World
+    from fakes.world_file import world_from_dict
+    from robot.metrics import StopLatency
+
+    w = World(world_from_dict({"room": {"width": 8, "depth": 6},
+                               "obstacles": [{"shape": "box", "x": 5.0, "y": 3.0, "size": [1.0, 2.0]},
+                                             {"shape": "cylinder", "x": 2.0, "y": 5.0, "radius": 0.5}]}))
+    mounts = (RangeReading(0.0, None, 0.2, 0.0, 3.0), RangeReading(_m.radians(30), None, 0.18, 0.1, 3.0))
+    fast, slow = StopLatency(w, 0.5, 40.0), StopLatency(w, 0.5, 40.0)
+    fast.mounts = slow.mounts = mounts
+
+    class NoClearance:  # the same world without the shortcut
+        body = w.body
+
+        def contacts(self):
+            return w.contacts()
+
+        def raycast(self, *a):
+            return w.raycast(*a)
+
+    slow.world = NoClearance()
+    seen = set()
+    for x in np.linspace(0.3, 7.7, 25):
+        for y in np.linspace(0.3, 5.7, 19):
+            for th in np.linspace(-_m.pi, _m.pi, 9):
+                w.body.x, w.body.y, w.body.theta = float(x), float(y), float(th)
+                h = fast.hazard()
+                assert h == slow.hazard(), (x, y, th)
+                seen.add(h)
+    assert seen == {True, False}
