@@ -43,6 +43,7 @@ default:
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -90,8 +91,16 @@ def noise_sigma_table(read: float, shot: float, gain: float) -> np.ndarray:
 
 
 def line_kernel(length: float, sigma: float) -> np.ndarray:
-    """A 1-D blur kernel: a box `length` px long (ends anti-aliased) convolved with a Gaussian of `sigma` px."""
-    length = max(float(length), 1.0)
+    """A 1-D blur kernel: a box `length` px long (ends anti-aliased) convolved with a Gaussian of `sigma` px.
+
+    Cached (read-only result): a still camera asks for the same defocus-only kernel every frame, and
+    building one in numpy cost more than the filtering.
+    """
+    return _line_kernel(max(float(length), 1.0), float(sigma))
+
+
+@lru_cache(maxsize=256)
+def _line_kernel(length: float, sigma: float) -> np.ndarray:
     half = int(math.ceil(length / 2.0 + 3.0 * sigma))
     x = np.arange(-half, half + 1, dtype=np.float64)
     k = np.clip(length / 2.0 + 0.5 - np.abs(x), 0.0, 1.0)
@@ -101,7 +110,9 @@ def line_kernel(length: float, sigma: float) -> np.ndarray:
     k /= k.sum()
     nz = np.flatnonzero(k > 1e-4)
     r = int(max(half - nz[0], nz[-1] - half))  # trim negligible tails, keep it centred
-    return k[half - r:half + r + 1].astype(np.float32).reshape(-1, 1)
+    out = k[half - r:half + r + 1].astype(np.float32).reshape(-1, 1)
+    out.flags.writeable = False
+    return out
 
 
 class Lens:

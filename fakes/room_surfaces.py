@@ -164,22 +164,32 @@ def _grain(room, B: dict[str, np.ndarray], t, on_x, on_z, oz: float, seed: int) 
     shade = B["shade"]
     h, w = shade.shape
     q = (slice(0, h, 2), slice(0, w, 2))
-    hx, hy, tt = B["hx"][q], B["hy"][q], t[q]
-    dz, zq, xq = B["dz2"][q], on_z[q], on_x[q]
+    # contiguous copies of the sampled pixels first: every later pass then runs on packed arrays (numpy is
+    # several times slower on a view with strides in both axes); in-place passes, the same operations
+    hx, hy, tt, zq, xq = (np.ascontiguousarray(a[q]) for a in (B["hx"], B["hy"], t, on_z, on_x))
+    dz = B["dz2"][0:h:2, :1]  # one value per row (the rays' z part varies by row only)
     k = np.float32(TEXELS / TILE_M)
     hz = tt * dz + np.float32(oz)
     # u: y on the x-walls (west, east), else x; v: y on the floor and ceiling, else height (shifted so
     # walls and floor do not share a patch)
     wall_along_y = xq > zq
-    mx = ((hx + (hy - hx) * wall_along_y) * k).astype(np.float32)
-    v_wall = hz + np.float32(0.37 * TILE_M)
-    my = ((v_wall + (hy - v_wall) * zq) * k).astype(np.float32)
+    mx = np.subtract(hy, hx, out=tt)  # mx = (hx + (hy - hx) * wall_along_y) * k
+    mx *= wall_along_y
+    mx += hx
+    mx *= k
+    v_wall = np.add(hz, np.float32(0.37 * TILE_M), out=hz)
+    my = np.subtract(hy, v_wall, out=hy)  # my = (v_wall + (hy - v_wall) * zq) * k
+    my *= zq
+    my += v_wall
+    my *= k
     # the tile repeats: coordinates wrapped into it here (cv2's BORDER_WRAP costs ten times the lookup),
     # the texture padded by one wrapped texel so interpolation across the seam reads the other side
     tex = cv2.remap(_padded(seed), _wrap(mx), _wrap(my), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     floor = (dz < 0) & zq
     strength = np.where(floor, np.float32(room.floor.grain), np.float32(room.wall_grain))
-    factor = np.maximum(tex * strength + np.float32(1.0), np.float32(0.05))
+    tex *= strength
+    tex += np.float32(1.0)
+    factor = np.maximum(tex, np.float32(0.05), out=tex)
     # knots at the sampled (even) pixels: piecewise linear, so no odd/even pattern in the steps
     full = cv2.warpAffine(factor, _HALF_TO_FULL, (w, h), dst=B["tex"], flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                           borderMode=cv2.BORDER_REPLICATE)
