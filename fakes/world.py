@@ -198,13 +198,17 @@ class World:
         """(distance, px, py) from (x, y) to the nearest point of each wall and solid footprint."""
         w, d = self.spec.room.width, self.spec.room.depth
         out = [(x, 0.0, y), (w - x, w, y), (y, x, 0.0), (d - y, x, d)]
-        for cx, cy, r in self._circles():
+        static = self._static_solids()
+        circles = static[0]
+        if any(t.spec.solid for t in self.targets):  # as _circles(): the obstacles, then the solid targets
+            circles = circles + tuple((t.x, t.y, t.size / 2.0) for t in self.targets if t.spec.solid and t.visible)
+        for cx, cy, r in circles:
             dist = math.hypot(x - cx, y - cy)
             if dist > 1e-12:
                 out.append((dist - r, cx + (x - cx) * r / dist, cy + (y - cy) * r / dist))
             else:
                 out.append((-r, cx + r, cy))
-        for (x0, y0), (x1, y1) in self._rects():
+        for (x0, y0), (x1, y1) in static[1]:
             qx, qy = min(max(x, x0), x1), min(max(y, y0), y1)
             if qx == x and qy == y:  # inside: nearest edge
                 dd = min(x - x0, x1 - x, y - y0, y1 - y)
