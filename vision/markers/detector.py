@@ -68,18 +68,22 @@ class MarkerDetector:
         for p in patterns:
             past = self.history.get(p.key, [])
             hist[p.key] = (past + [p.likelihood])[-max(self.persistence, 1):]
-        self.history = hist
+        old, self.history = self.history, hist
         out: list[RobotSighting] = []
         used: set[int] = set()
         for robot in sorted(self.markers):
             mine = [p for p in patterns if p.robots == {robot} and not (p.key & used)]
             prev = self.selected.get(robot)
+            # A robot already found keeps its lineage: groups sharing blobs with its last one need no
+            # new persistence (a blob re-identified, a strip entering or leaving the view).
             persistent = [p for p in mine if len(hist[p.key]) >= self.persistence
-                          or (prev is not None and p.key >= prev)]
+                          or (prev is not None and p.key & prev)]
             choice = self._choose(persistent, prev)
             if choice is None:
                 self.selected.pop(robot, None)
                 continue
+            if prev is not None and choice.key != prev and prev in old and len(hist[choice.key]) < len(old[prev]):
+                hist[choice.key] = (old[prev] + hist[choice.key])[-max(self.persistence, 1):]
             self.selected[robot] = choice.key
             used |= choice.key
             out.append(self._sighting(robot, choice))

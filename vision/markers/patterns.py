@@ -72,9 +72,16 @@ class PatternMatcher:
             nbrs.setdefault(i, []).append(j)
         found: dict[frozenset[int], Pattern] = {}
 
+        tried: set[frozenset[int]] = set()
+
         def visit(path: list[int]) -> None:
+            # A set of blobs is scored once, in the first order that reaches it (a path and its reverse are
+            # the same group; the model holds every order of its strips).
             if len(path) >= 2:
-                self._score(path, eligible, steps, found)
+                key = frozenset(path)
+                if key not in tried:
+                    tried.add(key)
+                    self._score(path, eligible, steps, found)
             if len(path) == self.max_len:
                 return
             for j in nbrs.get(path[-1], ()):

@@ -65,25 +65,55 @@ def colour_masks(bgr: np.ndarray, colours=None) -> dict[str, np.ndarray]:
     return out
 
 
+def _blob(name: str, c: np.ndarray, aspect: float, min_area: float) -> StripBlob | None:
+    (cx, cy), (w, h), ang = cv2.minAreaRect(c)
+    # Thin blobs: the contour runs along pixel centres, so the rect misses one pixel of thickness.
+    w, h = w + 1.0, h + 1.0
+    if w * h < min_area:
+        return None
+    if w >= h:
+        length, width, angle = w, h, math.radians(ang)
+    else:
+        length, width, angle = h, w, math.radians(ang + 90.0)
+    angle = math.fmod(angle, math.pi)
+    if angle < 0:
+        angle += math.pi
+    return StripBlob(name, float(cx), float(cy), float(length), float(width), angle, float(w * h),
+                     shape_likelihood(length, width, aspect))
+
+
 def find_strips(bgr: np.ndarray, aspect: float = 6.0, min_area: float = 4.0, colours=None) -> list[StripBlob]:
-    """Every blob of a strip colour with its shape likelihood (zero-likelihood blobs included, for the record)."""
+    """Every blob of a strip colour with its shape likelihood (zero-likelihood blobs included, for the record).
+
+    Most of a frame is neither colour, so the saturated-and-bright pixels are found once (one
+    threshold over the frame) and only the small windows around them are split by hue.
+    """
+    if bgr.ndim != 3 or bgr.shape[2] != 3:
+        raise ValueError(f"expected a BGR image of shape (h, w, 3), got {bgr.shape}")
+    colours = colours or DEFAULT_COLOURS
+    hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+    s_lo = min(lo[1] for iv in colours.values() for lo, _ in iv)
+    v_lo = min(lo[2] for iv in colours.values() for lo, _ in iv)
+    bright = cv2.inRange(hsv, np.array((0, s_lo, v_lo), np.uint8), np.array((179, 255, 255), np.uint8))
     blobs: list[StripBlob] = []
-    for name, mask in colour_masks(bgr, colours).items():
-        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        for c in contours:
-            area = float(len(c)) if len(c) < 3 else float(cv2.contourArea(c))
-            (cx, cy), (w, h), ang = cv2.minAreaRect(c)
-            # Thin blobs: the contour runs along pixel centres, so the rect misses one pixel of thickness.
-            w, h = w + 1.0, h + 1.0
-            if w * h < min_area:
+    outer, _ = cv2.findContours(bright, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    H, W = bright.shape
+    for oc in outer:
+        x, y, w, h = cv2.boundingRect(oc)
+        if w * h < 2:
+            continue
+        x0, y0, x1, y1 = max(0, x - 1), max(0, y - 1), min(W, x + w + 1), min(H, y + h + 1)
+        win = hsv[y0:y1, x0:x1]
+        for name, intervals in colours.items():
+            mask = None
+            for lo, hi in intervals:
+                m = cv2.inRange(win, np.array(lo, np.uint8), np.array(hi, np.uint8))
+                mask = m if mask is None else cv2.bitwise_or(mask, m)
+            if not mask.any():
                 continue
-            if w >= h:
-                length, width, angle = w, h, math.radians(ang)
-            else:
-                length, width, angle = h, w, math.radians(ang + 90.0)
-            angle = math.fmod(angle, math.pi)
-            if angle < 0:
-                angle += math.pi
-            blobs.append(StripBlob(name, float(cx), float(cy), float(length), float(width), angle,
-                                   max(area, 1.0), shape_likelihood(length, width, aspect)))
+            contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE, offset=(x0, y0))
+            for c in contours:
+                b = _blob(name, c, aspect, min_area)
+                if b is not None:
+                    blobs.append(b)
     return blobs

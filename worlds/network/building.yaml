@@ -16,7 +16,7 @@ cameras:
   - {name: B, x: 8.0, y: 1.5, z: 4.0, yaw: 1.5708, fov: 1.9}
   - {name: C, x: 11.5, y: 6.0, z: 4.0, yaw: 0.0, fov: 1.9}
   - {name: D, x: 5.5, y: 7.5, z: 4.0, yaw: 1.5708, fov: 1.9}
-  - {name: E, x: 16.0, y: 4.5, z: 4.0, yaw: 0.0, fov: 1.9}
+  - {name: E, x: 16.8, y: 4.5, z: 4.0, yaw: 0.0, fov: 1.9}
 robots:
   - name: r1
     rows: [[R, R], [B, B]]
@@ -26,8 +26,9 @@ robots:
     strip_width: 0.05
   - name: r2
     rows: [[B, R], [R, R]]
-    waypoints: [[11.5, 7.5], [11.5, 4.7], [15.5, 4.7], [15.5, 7.5], [15.5, 1.5], [15.5, 4.7], [11.5, 4.7],
-                [11.5, 1.5], [1.5, 1.5], [1.5, 7.5]]
+    # its own lane (0.9 m beside r1's), into the east room through the door and back
+    waypoints: [[12.2, 6.6], [12.2, 4.7], [15.5, 4.7], [15.5, 7.5], [15.5, 1.5], [15.5, 4.7], [12.2, 4.7],
+                [12.2, 2.4], [2.4, 2.4], [2.4, 6.6]]
     speed: 0.5
     strip_length: 0.3
     strip_width: 0.05

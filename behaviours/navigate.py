@@ -1,0 +1,79 @@
+"""The `navigate` behaviour: drive toward a goal heading with potential fields, around what the rangers see.
+
+Seed 004, section 5.3: the goal (the heading a camera commanded) attracts
+the robot with a unit force; every ranger echo nearer than `influence`
+repels it along the sensor's axis with a force growing as 1/d - 1/influence
+(Khatib's potential fields). The robot turns toward the sum and drives at a
+speed that falls as the turn grows and as the nearest obstacle ahead comes
+closer; it stops dead within `stop_distance` of something ahead, and with no
+goal it stands still.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from typing import Callable
+
+from behaviours.types import Behaviour, Command
+from drivers.types import BaseState, PanTiltState
+from vision.types import Percept
+
+
+@dataclass(frozen=True)
+class NavigateConfig:
+    max_speed: float = 0.5  # m/s (the seed's Pioneer drove at 0.5 m/s)
+    max_turn: float = 1.2  # rad/s
+    turn_gain: float = 1.5  # rad/s per rad of heading error
+    influence: float = 1.0  # m: obstacles nearer than this repel
+    repulsion: float = 0.6
+    stop_distance: float = 0.3  # m ahead: stop
+    ahead: float = 0.6  # rad: a ranger within this of forward looks ahead
+
+
+def wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class Navigate(Behaviour):
+    """Pure logic: the goal heading (odometry frame, from `goal(now)`, e.g. a RobotAgent) and base state in, command out."""
+
+    def __init__(self, goal: Callable[[float], float | None], cfg: NavigateConfig | None = None) -> None:
+        self.cfg = cfg or NavigateConfig()
+        self.goal = goal
+        self._state = "idle"
+
+    @property
+    def state_name(self) -> str:
+        return self._state
+
+    def step(self, percept: Percept | None, state: BaseState, now: float,
+             head: PanTiltState | None = None) -> Command:
+        cfg = self.cfg
+        goal_heading = self.goal(now)
+        if goal_heading is None:
+            self._state = "idle"
+            return Command(0.0, 0.0, reason="no guidance")
+        err = wrap(goal_heading - state.pose.theta)
+        fx, fy = math.cos(err), math.sin(err)  # attraction, robot frame
+        nearest_ahead = math.inf
+        for r in state.ranges:
+            d = r.distance
+            if d is None or not math.isfinite(d) or d <= 0:
+                continue
+            if abs(wrap(r.angle)) <= cfg.ahead:
+                nearest_ahead = min(nearest_ahead, d)
+            if d < cfg.influence:
+                k = cfg.repulsion * (1.0 / d - 1.0 / cfg.influence) / (d * d)
+                fx -= k * math.cos(r.angle)
+                fy -= k * math.sin(r.angle)
+        steer = math.atan2(fy, fx)
+        w = max(-cfg.max_turn, min(cfg.max_turn, cfg.turn_gain * steer))
+        if nearest_ahead <= cfg.stop_distance:
+            self._state = "blocked"
+            return Command(0.0, w, reason="obstacle ahead")
+        slow = min(1.0, (nearest_ahead - cfg.stop_distance) / cfg.influence) if math.isfinite(nearest_ahead) else 1.0
+        v = cfg.max_speed * max(0.0, math.cos(steer)) * slow
+        self._state = "navigating"
+        return Command(v, w, reason="potential field")
