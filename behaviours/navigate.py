@@ -43,6 +43,7 @@ class Navigate(Behaviour):
         self.cfg = cfg or NavigateConfig()
         self.goal = goal
         self._state = "idle"
+        self._turn = 0.0
 
     @property
     def state_name(self) -> str:
@@ -69,6 +70,10 @@ class Navigate(Behaviour):
                 fx -= k * math.cos(r.angle)
                 fy -= k * math.sin(r.angle)
         steer = math.atan2(fy, fx)
+        # Facing away from the resultant, its side flips with every small turn: keep turning one way.
+        if abs(steer) > 2.0 and self._turn != 0.0:
+            steer = math.copysign(abs(steer), self._turn)
+        self._turn = math.copysign(1.0, steer) if steer != 0.0 else 0.0
         w = max(-cfg.max_turn, min(cfg.max_turn, cfg.turn_gain * steer))
         if nearest_ahead <= cfg.stop_distance:
             self._state = "blocked"

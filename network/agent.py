@@ -37,8 +37,8 @@ class AgentConfig:
     lag: float = 0.4  # s: own sightings are judged this late, once the others' reports are in
     collect: float = 1.0  # s a caller waits for route probes
     guide_period: float = 0.5  # s between guidance messages to one robot
-    arrive_px: float = 70.0  # the caller's camera says "arrived" this close to the call (px)
-    wave_time: float = 3.0  # s of waving in one place that make a call
+    arrive_px: float = 120.0  # the caller's camera says "arrived" this close to the call (px; ~2 m here, the seed's circle)
+    wave_time: float = 5.0  # s of waving in one place that make a call (a robot crossing a cell takes ~4 s)
     call_cooldown: float = 20.0  # s before the same camera calls again
     seen_recently: float = 1.0  # s: a robot counts as seen by this camera for route probes
 
@@ -115,14 +115,19 @@ class CameraAgent:
 
     def _guide(self, s: RobotSighting, t: float) -> list:
         route = self.routes.get(s.robot)
-        if route is None or self.name not in route.path:
+        if route is None:
+            return []
+        if self.name not in route.path and route.path[0] not in self.nmap.neighbours():
             return []
         if t - self.last_guide.get(s.robot, -math.inf) < self.cfg.guide_period:
             return []
         self.last_guide[s.robot] = t
-        leg = route.path.index(self.name)
         arrived = False
-        if leg == len(route.path) - 1:
+        if self.name not in route.path:
+            # The robot left the first camera's view before it set off: lead it back there (leg -1).
+            leg = -1
+            target = self.nmap.region_centre(route.path[0])
+        elif (leg := route.path.index(self.name)) == len(route.path) - 1:
             target = (route.u, route.v)
             arrived = math.hypot(target[0] - s.u, target[1] - s.v) <= self.cfg.arrive_px
         else:

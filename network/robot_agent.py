@@ -60,9 +60,14 @@ class RobotAgent:
             self.route, self.leg, self.goal_heading = msg, 0, None
             return [Route(self.name, t, msg.call_id, self.name, msg.path, msg.u, msg.v)]
         if isinstance(msg, Guidance) and msg.robot == self.name and self.route is not None:
-            if msg.call_id != self.route.call_id or msg.sender not in self.route.path:
+            if msg.call_id != self.route.call_id:
                 return []
-            leg = self.route.path.index(msg.sender)
+            if msg.sender in self.route.path:
+                leg = self.route.path.index(msg.sender)
+            elif msg.leg == -1 and self.leg == 0 and t - self.goal_time > 1.0:
+                leg = 0  # a neighbour of the first camera leads it back there, while that camera is silent
+            else:
+                return []
             if leg < self.leg:
                 return []
             self.leg = leg

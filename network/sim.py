@@ -64,6 +64,10 @@ class NetworkSim:
         for name, ra in self.robots.items():
             self.bus.join("robot/" + name, (lambda r_: (lambda m: r_.on_message(m, self.world.t)))(ra), key)
         self.navigators = {n: Navigate(ra.goal, NavigateConfig()) for n, ra in self.robots.items()}
+        # After a call a robot goes back to its patrol, waypoint by waypoint, with the same behaviour.
+        self.patrol_wp = {r.name: 0 for r in spec.robots}
+        self.patrollers = {r.name: Navigate((lambda n: lambda now: self._patrol_goal(n))(r.name), NavigateConfig())
+                           for r in spec.robots}
         self.shadow = {c.name: MarkerDetector(self.markers, c.width, c.height, persistence=shadow_persistence)
                        for c in spec.cameras} if shadow_persistence is not None else {}
         self.counts = {n: Counts() for n in names}
@@ -110,6 +114,17 @@ class NetworkSim:
         r = self.spec.robots[0]
         return f * r.strip_length / (c.z - r.marker_height)
 
+    def _patrol_goal(self, name: str) -> float:
+        body = self.world.robots[name]
+        wps = body.spec.waypoints
+        if self.patrol_wp[name] is None:
+            self.patrol_wp[name] = min(range(len(wps)), key=lambda i: math.dist(wps[i], (body.x, body.y)))
+        x, y = wps[self.patrol_wp[name]]
+        if math.hypot(x - body.x, y - body.y) < 0.4:
+            self.patrol_wp[name] = (self.patrol_wp[name] + 1) % len(wps)
+            x, y = wps[self.patrol_wp[name]]
+        return math.atan2(y - body.y, x - body.x)
+
     # -- running -------------------------------------------------------------------------
     def step(self) -> None:
         w = self.world
@@ -119,7 +134,11 @@ class NetworkSim:
                 ranges = tuple(RangeReading(a, w.raycast(body.x, body.y, body.theta + a, 3.0), max_range=3.0)
                                for a in SONAR_ANGLES)
                 st = BaseState(w.t, Pose2D(body.x, body.y, body.theta), ranges=ranges, pose_source="truth")
-                cmd = self.navigators[name].step(None, st, w.t)
+                if ra.busy:
+                    self.patrol_wp[name] = None
+                    cmd = self.navigators[name].step(None, st, w.t)
+                else:
+                    cmd = self.patrollers[name].step(None, st, w.t)
                 w.command(name, cmd.v, cmd.w)
         w.step(self.dt)
         state = w.state()

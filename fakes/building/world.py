@@ -47,6 +47,7 @@ class BuildingWorld:
     spec: BuildingSpec
     t: float = 0.0
     robots: dict[str, RobotBody] = field(default_factory=dict)
+    killed_now: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for r in self.spec.robots:
@@ -92,7 +93,13 @@ class BuildingWorld:
                 body.x, body.y, body.theta = _along(body.spec.waypoints, s)
 
     # -- what the cameras see ------------------------------------------------------------
+    def kill(self, name: str) -> None:
+        """Fault injected now (besides the world file's killed_at): the camera dies."""
+        self.killed_now[name] = self.t
+
     def camera_alive(self, name: str) -> bool:
+        if name in self.killed_now:
+            return False
         cam = next(c for c in self.spec.cameras if c.name == name)
         return cam.killed_at is None or self.t < cam.killed_at
 

@@ -40,4 +40,4 @@ lights:
   - {colour: B, x: 16.74, y: 8.0, z: 1.0, length: 0.3, width: 0.05, angle: 1.57, blink: 1.0} # red-blue pair
 people:
   - {name: walker, waypoints: [[2.0, 2.2], [10.8, 2.2], [10.8, 7.0], [2.0, 7.0]], speed: 0.9, colour: [200, 40, 40]}
-  - {name: visitor, waypoints: [[2.0, 8.3]], speed: 0.0, colour: [60, 90, 160], wave_from: 150.0, wave_until: 170.0}
+  - {name: visitor, waypoints: [[3.6, 8.2]], speed: 0.0, colour: [60, 90, 160], wave_from: 70.0, wave_until: 90.0}

@@ -1,0 +1,71 @@
+"""Distributed route planning on agents whose neighbourhoods are given: shortest route, busy robots decline."""
+
+from __future__ import annotations
+
+from network.agent import AgentConfig, CameraAgent
+from network.bus import InProcessBus
+from network.messages import Request
+from network.robot_agent import RobotAgent
+from vision.markers.detector import RobotSighting
+from vision.markers.model import MarkerModel
+
+MARKERS = [MarkerModel("r1", (("R", "R"), ("B", "B"))), MarkerModel("r2", (("B", "R"), ("R", "R")))]
+RING = [("A", "B"), ("B", "C"), ("C", "D"), ("D", "A"), ("C", "E")]
+
+
+def network(edges, key=None):
+    names = sorted({n for e in edges for n in e})
+    bus = InProcessBus()
+    agents = {n: CameraAgent(AgentConfig(n, collect=0.5), MARKERS, peers=names) for n in names}
+    for a, b in edges:
+        for x, y in ((a, b), (b, a)):
+            for _ in range(5):
+                agents[x].nmap.update(y, (1, 1), True)
+    for n, ag in agents.items():
+        bus.join(n, (lambda ag_: lambda m: ag_.on_message(m, 0.0))(ag), key)
+    robots = {r: RobotAgent(r) for r in ("r1", "r2")}
+    for r, ra in robots.items():
+        bus.join("robot/" + r, (lambda ra_: lambda m: ra_.on_message(m, 0.0))(ra), key)
+    return bus, agents, robots
+
+
+def see(agent, robot, t=0.0):
+    agent.latest[robot] = (t, RobotSighting(robot, 100, 100, 0.0, True, 4, 1.0, 1.0, frozenset()))
+
+
+def call(bus, agents, camera):
+    bus.publish("operator", Request("operator", 0.0, camera, 300.0, 200.0))
+    bus.flush()
+    out = agents[camera].tick(1.0)
+    for m in out:
+        bus.publish(camera, m)
+    bus.flush()
+    return out
+
+
+def test_the_nearest_free_robot_takes_the_shortest_route():
+    bus, agents, robots = network(RING)
+    see(agents["A"], "r1")
+    see(agents["E"], "r2")
+    (route,) = call(bus, agents, "D")
+    assert (route.robot, route.path) == ("r1", ("A", "D"))  # r2 would need E-C-D
+    assert robots["r1"].busy and not robots["r2"].busy
+    assert agents["B"].routes["r1"].path == ("A", "D")  # the robot told every camera its route
+
+
+def test_a_busy_robot_declines_and_the_route_goes_around_a_missing_link():
+    edges = [e for e in RING if "B" not in e]  # B is dead: its links unlearnt
+    bus, agents, robots = network(edges + [("B", "X")])
+    see(agents["A"], "r1")
+    see(agents["E"], "r2")
+    robots["r2"].route = object()  # busy serving another call
+    (route,) = call(bus, agents, "C")
+    assert (route.robot, route.path) == ("r1", ("A", "D", "C"))
+    assert not any(agents["B"].forwarded)  # no probe reached the camera with no link
+
+
+def test_no_route_without_a_path_of_neighbours():
+    bus, agents, robots = network([("A", "B"), ("C", "D")])
+    see(agents["A"], "r1")
+    assert call(bus, agents, "D") == []
+    assert not robots["r1"].busy
