@@ -14,20 +14,18 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from behaviours.navigate import Navigate, NavigateConfig
-from drivers.types import BaseState, Pose2D, RangeReading
 from fakes.building.render import CameraView
 from fakes.building.spec import BuildingSpec
 from fakes.building.world import BuildingWorld, _along
 from network.agent import AgentConfig, CameraAgent
 from network.bus import InProcessBus
+from network.fleet import Fleet
 from network.messages import Route
 from network.neighbourhood import NeighbourhoodConfig
 from network.robot_agent import RobotAgent
 from vision.markers.detector import MarkerDetector
 from vision.markers.model import MarkerModel
 
-SONAR_ANGLES = (-1.57, -0.9, -0.5, -0.2, 0.2, 0.5, 0.9, 1.57)  # rad, a Pioneer-like front ring
 CLASSES = ("TP", "TN", "FP_RS", "FP_NRS", "FN")
 
 
@@ -63,11 +61,7 @@ class NetworkSim:
         self.robots = {r.name: RobotAgent(r.name) for r in spec.robots}
         for name, ra in self.robots.items():
             self.bus.join("robot/" + name, (lambda r_: (lambda m: r_.on_message(m, self.world.t)))(ra), key)
-        self.navigators = {n: Navigate(ra.goal, NavigateConfig()) for n, ra in self.robots.items()}
-        # After a call a robot goes back to its patrol, waypoint by waypoint, with the same behaviour.
-        self.patrol_wp = {r.name: 0 for r in spec.robots}
-        self.patrollers = {r.name: Navigate((lambda n: lambda now: self._patrol_goal(n))(r.name), NavigateConfig())
-                           for r in spec.robots}
+        self.fleet = Fleet(self.world, self.robots)
         self.shadow = {c.name: MarkerDetector(self.markers, c.width, c.height, persistence=shadow_persistence)
                        for c in spec.cameras} if shadow_persistence is not None else {}
         self.counts = {n: Counts() for n in names}
@@ -114,32 +108,10 @@ class NetworkSim:
         r = self.spec.robots[0]
         return f * r.strip_length / (c.z - r.marker_height)
 
-    def _patrol_goal(self, name: str) -> float:
-        body = self.world.robots[name]
-        wps = body.spec.waypoints
-        if self.patrol_wp[name] is None:
-            self.patrol_wp[name] = min(range(len(wps)), key=lambda i: math.dist(wps[i], (body.x, body.y)))
-        x, y = wps[self.patrol_wp[name]]
-        if math.hypot(x - body.x, y - body.y) < 0.4:
-            self.patrol_wp[name] = (self.patrol_wp[name] + 1) % len(wps)
-            x, y = wps[self.patrol_wp[name]]
-        return math.atan2(y - body.y, x - body.x)
-
     # -- running -------------------------------------------------------------------------
     def step(self) -> None:
         w = self.world
-        for name, ra in self.robots.items():
-            body = w.robots[name]
-            if ra.busy or body.driven:
-                ranges = tuple(RangeReading(a, w.raycast(body.x, body.y, body.theta + a, 3.0), max_range=3.0)
-                               for a in SONAR_ANGLES)
-                st = BaseState(w.t, Pose2D(body.x, body.y, body.theta), ranges=ranges, pose_source="truth")
-                if ra.busy:
-                    self.patrol_wp[name] = None
-                    cmd = self.navigators[name].step(None, st, w.t)
-                else:
-                    cmd = self.patrollers[name].step(None, st, w.t)
-                w.command(name, cmd.v, cmd.w)
+        self.fleet.drive()
         w.step(self.dt)
         state = w.state()
         for name, ra in self.robots.items():
@@ -174,7 +146,7 @@ class NetworkSim:
     def request(self, camera: str, u: float, v: float) -> None:
         """A call published on the network (as an operator's or an app's request would be)."""
         from network.messages import Request
-        self.bus.publish("operator", Request("operator", self.world.t, camera, u, v))
+        self.bus.publish("operator", Request("operator", self.world.t, camera, u, v), key=self.key)
         self.bus.flush()
 
     # -- graphs ------------------------------------------------------------------------

@@ -1,0 +1,59 @@
+"""configs/network.yaml: the camera network's own config, validated like every config (keys in docs/readme/network.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from drivers.errors import ConfigError
+from drivers.schema import apply_overrides, load, read_yaml, spec
+
+
+@dataclass(frozen=True)
+class ZenohSection:
+    mode: str = spec("peer", doc="Zenoh session mode: peer (default) or client (through a router)")
+    host: str = spec("127.0.0.1", doc="address the agents listen on; 127.0.0.1 keeps the network on this machine")
+    base_port: int = spec(7460, ge=1024, le=65000, doc="agent i listens on base_port + i (the world on base_port - 1)")
+    router: str | None = spec(None, doc="a Zenoh router's endpoint (tcp/HOST:PORT or tls/HOST:PORT) joining sites")
+    config_file: str | None = spec(None, doc="a Zenoh JSON5 config merged over these keys (TLS, access control)")
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("peer", "client"):
+            raise ValueError(f"mode: {self.mode!r}, expected peer or client")
+
+
+@dataclass(frozen=True)
+class CameraEntry:
+    name: str = spec(doc="agent name (a world file camera's name in simulation)")
+    source: str = spec("sim", doc="sim (rendered from the world), a V4L2 device (/dev/video0) or an RTSP URL")
+    width: int = spec(640, ge=64, le=4096, doc="frame width", unit="px")
+    height: int = spec(480, ge=48, le=4096, doc="frame height", unit="px")
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    name: str = spec("building", doc="network name: the root of every key expression")
+    key_file: str | None = spec(None, doc="file holding the network's shared signing key; null: unsigned")
+    world: str = spec("worlds/network/building.yaml", doc="the simulated building (cameras with source: sim)")
+    fps: float = spec(10.0, gt=0.0, le=60.0, doc="frames per second of simulated time", unit="Hz")
+    persistence: int = spec(10, ge=0, le=100, doc="frames a marker pattern must last before it is a robot")
+    cameras: tuple[CameraEntry, ...] = spec((), doc="the agents; empty: every camera of the world file, simulated")
+    zenoh: ZenohSection = spec(default_factory=ZenohSection, doc="transport")
+
+
+def load_network_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> NetworkConfig:
+    data = apply_overrides(read_yaml(path), list(overrides))
+    return load(NetworkConfig, data or {}, source=str(path))
+
+
+def read_key(cfg: NetworkConfig, base: Path) -> bytes | None:
+    if cfg.key_file is None:
+        return None
+    p = (base / cfg.key_file) if not Path(cfg.key_file).is_absolute() else Path(cfg.key_file)
+    try:
+        key = p.read_bytes().strip()
+    except OSError as e:
+        raise ConfigError(f"key_file: cannot read {p}: {e.strerror}") from None
+    if len(key) < 16:
+        raise ConfigError(f"key_file: {p} holds {len(key)} bytes, expected at least 16")
+    return key

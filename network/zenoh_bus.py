@@ -1,0 +1,96 @@
+"""The network's messages over Zenoh: one session per agent, peers on loopback unless a router is configured.
+
+Key expressions: `<network>/net/<type>/<sender>` for broadcasts,
+`<network>/net/probe/<to>` for a route probe (only its addressee
+subscribes), `<network>/sim/...` for the simulated building. Each agent
+listens on its own TCP port on `zenoh.host` and connects to the others', so
+with the default host nothing leaves the machine and no multicast is used.
+Payloads are the signed bytes of `network.messages`; a Zenoh config file
+(TLS endpoints, access control rules) can be merged over these settings.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import queue
+from pathlib import Path
+
+from network.config import NetworkConfig
+from network.messages import MessageError, Probe, decode, encode
+
+log = logging.getLogger(__name__)
+
+
+def zenoh_config(cfg: NetworkConfig, index: int, peers: int, base: Path):
+    """Session config for participant `index` (-1: the simulated world) of `peers` agents."""
+    import zenoh
+
+    z = cfg.zenoh
+    if z.config_file:
+        p = Path(z.config_file) if Path(z.config_file).is_absolute() else base / z.config_file
+        conf = zenoh.Config.from_file(str(p))
+    else:
+        conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(z.mode))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    ports = [z.base_port + i for i in range(-1, peers)]
+    mine = z.base_port + index
+    if z.mode == "peer":
+        conf.insert_json5("listen/endpoints", json.dumps([f"tcp/{z.host}:{mine}"]))
+    connect = [f"tcp/{z.host}:{p}" for p in ports if p != mine] if z.mode == "peer" else []
+    if z.router:
+        connect.append(z.router)
+    conf.insert_json5("connect/endpoints", json.dumps(connect))
+    return conf
+
+
+class ZenohBus:
+    """Publish messages, and queue the ones heard (decoded and checked) for the agent's own thread."""
+
+    def __init__(self, cfg: NetworkConfig, name: str, index: int, peers: int, key: bytes | None,
+                 base: Path, probes_for: str | None = None) -> None:
+        import zenoh
+
+        self.prefix = cfg.name
+        self.name, self.key = name, key
+        self.session = zenoh.open(zenoh_config(cfg, index, peers, base))
+        self.inbox: queue.Queue = queue.Queue()
+        self.rejected = 0
+        subs = [f"{self.prefix}/net/*/*"]
+        self._subs = [self.session.declare_subscriber(k, self._heard) for k in subs]
+
+    def _heard(self, sample) -> None:
+        key = str(sample.key_expr)
+        parts = key.split("/")
+        if len(parts) >= 4 and parts[-2] == "probe" and parts[-1] != self.name:
+            return
+        try:
+            msg = decode(sample.payload.to_bytes(), self.key)
+        except MessageError as e:
+            self.rejected += 1
+            log.debug("%s dropped %s: %s", self.name, key, e)
+            return
+        if msg.sender == self.name:
+            return
+        self.inbox.put(msg)
+
+    def publish(self, msg) -> None:
+        kind = type(msg).__name__.lower()
+        tail = msg.to if isinstance(msg, Probe) else msg.sender
+        self.session.put(f"{self.prefix}/net/{kind}/{tail}", encode(msg, self.key))
+
+    def put_raw(self, key: str, payload: bytes) -> None:
+        self.session.put(f"{self.prefix}/{key}", payload)
+
+    def subscribe_raw(self, key: str, handler) -> None:
+        self._subs.append(self.session.declare_subscriber(f"{self.prefix}/{key}",
+                                                          lambda s: handler(str(s.key_expr), s.payload.to_bytes())))
+
+    def close(self) -> None:
+        for s in self._subs:
+            try:
+                s.undeclare()
+            except Exception:  # pragma: no cover - closing anyway
+                pass
+        self.session.close()
