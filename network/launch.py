@@ -62,10 +62,13 @@ def launch(config: str, overrides: list[str], camera: str | None = None, duratio
     bad = [n for n, c in zip(names, children) if c.returncode not in (0, None, -15)]
     if bad:
         log.error("agents failed: %s", bad)
-    if view:
-        from network.view import draw_view
+    out = Path(summary or Path(view).with_suffix(".json")) if (summary or view) else None
+    if out is not None and code == 0 and out.exists():
         import json
-        draw_view(json.loads(Path(summary or Path(view).with_suffix(".json")).read_text()), view)
-    if summary and code == 0:
-        print(Path(summary).read_text())
+
+        from network.view import draw_view, graph_text
+        data = json.loads(out.read_text())
+        print(graph_text(data))
+        if view:
+            draw_view(data, view)
     return code or (1 if bad else 0)

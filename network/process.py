@@ -217,6 +217,8 @@ def run_world(cfg: NetworkConfig, base: Path, duration: float, requests: list[tu
         while set(reports) != live and time.monotonic() < end:
             time.sleep(0.1)  # collecting the agents' last reports over the network
         out = {"t": round(world.t, 2), "steps": k, "cameras": names, "live": sorted(live),
+               "positions": {c.name: [c.x, c.y] for c in spec.cameras}, "floor": [spec.width, spec.depth],
+               "blocks": [[b.x0, b.y0, b.x1, b.y1] for b in spec.blocks],
                "reports": reports, "routes": routes, "arrived": arrived, "rejected": bus.rejected}
         text = json.dumps(out, indent=1, sort_keys=True)
         if summary:

@@ -1,4 +1,4 @@
-"""The `robot` command: run, scenarios, check, init, fake, track, colours, states, tune, drive, replay, snapshot, plot, teleop.
+"""The `robot` command: run, scenarios, check, init, fake, track, colours, states, tune, drive, replay, snapshot, plot, teleop, network.
 
 Every command takes --set path.to.key=value (repeatable, validated like the
 file), --log-level and --log-file. Errors a user can fix (a bad config, a
@@ -243,6 +243,18 @@ def _plot_args(pl: argparse.ArgumentParser) -> None:
     _common(pl)
 
 
+def _network_args(nw: argparse.ArgumentParser) -> None:
+    nw.add_argument("config", help="network config (configs/network/building.yaml)")
+    nw.add_argument("--camera", default=None, metavar="NAME", help="run only this camera's agent (a real deployment)")
+    nw.add_argument("--duration", type=float, default=None, help="simulated seconds to run the building (default 60)")
+    nw.add_argument("--request", action="append", default=[], metavar="T:CAMERA:U:V",
+                    help="at simulated time T, ask for a robot at pixel (U, V) of CAMERA (repeatable)")
+    nw.add_argument("--summary-json", default=None, metavar="FILE", help="write what every agent learnt here")
+    nw.add_argument("--view", default=None, metavar="FILE.png",
+                    help="draw the learnt neighbourhood graph and the routes over the floor plan into a PNG")
+    _common(nw)
+
+
 def _teleop_args(te: argparse.ArgumentParser) -> None:
     te.add_argument("config", nargs="?", default=None)
     te.add_argument("--speed", type=float, default=None, help="forward/back speed, m/s (default 0.15)")
@@ -267,6 +279,8 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None]]] = [
     ("snapshot", "save one frame from the configured camera (real or simulated)", _snapshot_args),
     ("plot", "draw distance, bearing, speed and state over time from a recording", _plot_args),
     ("teleop", "drive the base with the arrow keys (dead-man: release stops), readings shown", _teleop_args),
+    ("network", "seed 004's camera network: every camera agent its own process over Zenoh (extra: network)",
+     _network_args),
 ]
 
 
@@ -359,6 +373,10 @@ def _dispatch(args: argparse.Namespace) -> int:
                       status=False if args.no_status else None, record=args.record, view=args.view,
                       record_format=args.record_format)
         return code
+    if args.command == "network":
+        from network.launch import launch
+        return launch(args.config, args.overrides, args.camera, args.duration or 60.0, args.request,
+                      args.summary_json, args.view, args.log_level)
     if args.command == "scenarios":
         from robot.scenarios import scenarios
         return scenarios(args.config, args.overrides, args.random, args.seed, args.duration, args.jobs,

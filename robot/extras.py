@@ -10,7 +10,8 @@ from __future__ import annotations
 
 # top-level module -> the extra that installs it
 EXTRA_OF = {"pymavlink": "mavlink", "pyrealsense2": "realsense", "control": "tune",
-            "mcap": "record", "foxglove_schemas_protobuf": "record", "aiohttp": "view", "matplotlib": "plot"}
+            "mcap": "record", "foxglove_schemas_protobuf": "record", "aiohttp": "view", "matplotlib": "plot",
+            "zenoh": "network"}
 
 
 def install_hint(extra: str) -> str:

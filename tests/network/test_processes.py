@@ -1,0 +1,67 @@
+"""Camera agents as separate processes over Zenoh (loopback peers), signed; a foreign peer is not heard.
+
+Two of the building's cameras run as their own processes beside the world
+process for 12 s of simulated time: they learn that they overlap from each
+other's sightings over Zenoh. Meanwhile a peer without the network's key
+publishes a forged route and guidance for a robot: every receiver drops
+them, and the robot is never sent anywhere.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+zenoh = pytest.importorskip("zenoh")
+
+from network.messages import Guidance, Route, encode  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def intruder(port: int, stop: threading.Event) -> None:
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+    s = zenoh.open(conf)
+    try:
+        while not stop.wait(0.2):
+            s.put("building/net/route/B", encode(Route("B", 1.0, "B-9", "r1", ("A", "B"), 10.0, 10.0), b"guess"))
+            s.put("building/net/guidance/A", encode(Guidance("A", 1.0, "r1", "B-9", 0, 3.0), b"guess"))
+    finally:
+        s.close()
+
+
+def test_two_agent_processes_learn_their_overlap_and_ignore_a_foreign_peer(tmp_path):
+    key = tmp_path / "network.key"
+    key.write_bytes(os.urandom(24).hex().encode())
+    cfg = tmp_path / "network.yaml"
+    port = random.randrange(20000, 60000, 10)
+    cfg.write_text(f"name: building\nworld: worlds/network/building.yaml\nkey_file: {key}\n"
+                   f"cameras: [{{name: A}}, {{name: B}}]\nzenoh: {{base_port: {port}}}\n")
+    out = tmp_path / "summary.json"
+    stop = threading.Event()
+    spy = threading.Thread(target=intruder, args=(port - 1, stop), daemon=True)
+    spy.start()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "robot.cli", "network", str(cfg), "--duration", "12",
+                               "--summary-json", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=240)
+    finally:
+        stop.set()
+        spy.join(timeout=10)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads(out.read_text())
+    assert s["steps"] == 120 and sorted(s["reports"]) == ["A", "B"]
+    a, b = s["reports"]["A"], s["reports"]["B"]
+    assert a["frames"] == b["frames"] >= 119 and a["heard"].get("B", 0) > 10 and b["heard"].get("A", 0) > 10
+    assert a["neighbours"] == ["B"] and b["neighbours"] == ["A"]
+    assert s["routes"] == [] and s["rejected"] > 0  # the forged route never reached the robots
+    assert a["rejected"] > 0 and b["rejected"] > 0
