@@ -78,11 +78,15 @@ class NetworkSim:
         rs = view.robots[robot]
         pts = view.strip_centres(rs, x, y, th)
         inside = [view.sees(px, py, rs.marker_height, margin=6) for _, px, py in pts]
+        # "out" only when no strip reaches into the frame at all (a strip's centre may lie past the edge
+        # while half of it shows): a half strip a camera sees is neither a hit nor a miss.
+        reach = -0.5 * self._px_per_strip(cam)
+        touching = [view.sees(px, py, rs.marker_height, margin=reach) for _, px, py in pts]
         if all(inside):
             import numpy as np
             uv = view.project(np.array([[x, y, rs.marker_height]]))
             return "in", (float(uv[0, 0]), float(uv[0, 1]))
-        return ("out" if not any(inside) else "partial"), None
+        return ("out" if not any(touching) else "partial"), None
 
     def _score(self, counts: Counts, cam: str, sightings) -> None:
         by = {s.robot: s for s in sightings}

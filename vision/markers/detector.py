@@ -23,6 +23,9 @@ from vision.markers.strips import find_strips
 from vision.markers.tracks import BlobTracker
 
 
+TAKEOVER = 5.0  # average-likelihood ratio at which a rival group takes a robot from the group it holds
+
+
 @dataclass(frozen=True)
 class RobotSighting:
     """One robot seen in one frame: marker centre (px), heading in the image (rad, x right, y down), quality."""
@@ -96,14 +99,27 @@ class MarkerDetector:
     def _choose(self, cands: list[Pattern], prev: frozenset[int] | None) -> Pattern | None:
         if not cands:
             return None
-        if prev is not None:
-            grown = [p for p in cands if p.key >= prev]
-            if grown:
-                return max(grown, key=lambda p: (len(p.key), self._avg(p)))
+        best = max(cands, key=lambda p: (len(p.key), self._avg(p)))
+        if prev is None:
+            return best
+        held = None
+        grown = [p for p in cands if p.key >= prev]
+        if grown:
+            held = max(grown, key=lambda p: (len(p.key), self._avg(p)))
+        else:
             shared = [p for p in cands if p.key & prev]
             if shared:
-                return max(shared, key=lambda p: (len(p.key & prev), len(p.key), self._avg(p)))
-        return max(cands, key=lambda p: (len(p.key), self._avg(p)))
+                held = max(shared, key=lambda p: (len(p.key & prev), len(p.key), self._avg(p)))
+        if held is None:
+            return best
+        # Beyond the seed: a group met first (a reflection entering the view before the robot) would hold
+        # the robot for as long as it lasts; a persistent group at least as large and far likelier wins.
+        rival = [p for p in cands if len(self.history[p.key]) >= self.persistence and not (p.key & held.key)]
+        if rival:
+            r = max(rival, key=lambda p: (len(p.key), self._avg(p)))
+            if len(r.key) >= len(held.key) and self._avg(r) > TAKEOVER * self._avg(held):
+                return r
+        return held
 
     def _sighting(self, robot: str, p: Pattern) -> RobotSighting:
         m = self.markers[robot]
