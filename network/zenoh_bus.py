@@ -28,10 +28,13 @@ def zenoh_config(cfg: NetworkConfig, index: int, peers: int, base: Path):
 
     z = cfg.zenoh
     if z.config_file:
+        # A deployment's own file (TLS endpoints, access control) decides listen/connect itself.
         p = Path(z.config_file) if Path(z.config_file).is_absolute() else base / z.config_file
         conf = zenoh.Config.from_file(str(p))
-    else:
-        conf = zenoh.Config()
+        if z.router:
+            conf.insert_json5("connect/endpoints", json.dumps([z.router]))
+        return conf
+    conf = zenoh.Config()
     conf.insert_json5("mode", json.dumps(z.mode))
     conf.insert_json5("scouting/multicast/enabled", "false")
     ports = [z.base_port + i for i in range(-1, peers)]
