@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from drivers.errors import ConfigError
 from drivers.schema import apply_overrides, load, read_yaml, spec
@@ -11,15 +12,11 @@ from drivers.schema import apply_overrides, load, read_yaml, spec
 
 @dataclass(frozen=True)
 class ZenohSection:
-    mode: str = spec("peer", doc="Zenoh session mode: peer (default) or client (through a router)")
+    mode: Literal["peer", "client"] = spec("peer", doc="Zenoh session mode: peer (default) or client (through a router)")
     host: str = spec("127.0.0.1", doc="address the agents listen on; 127.0.0.1 keeps the network on this machine")
     base_port: int = spec(7460, ge=1024, le=65000, doc="agent i listens on base_port + i (the world on base_port - 1)")
     router: str | None = spec(None, doc="a Zenoh router's endpoint (tcp/HOST:PORT or tls/HOST:PORT) joining sites")
     config_file: str | None = spec(None, doc="a Zenoh JSON5 config merged over these keys (TLS, access control)")
-
-    def __post_init__(self) -> None:
-        if self.mode not in ("peer", "client"):
-            raise ValueError(f"mode: {self.mode!r}, expected peer or client")
 
 
 @dataclass(frozen=True)
