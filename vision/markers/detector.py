@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vision.markers.geometry import group_axis
 from vision.markers.model import MarkerModel
 from vision.markers.patterns import Pattern, PatternMatcher
 from vision.markers.strips import find_strips
@@ -123,7 +124,6 @@ class MarkerDetector:
 
     def _sighting(self, robot: str, p: Pattern) -> RobotSighting:
         m = self.markers[robot]
-        from vision.markers.geometry import group_axis
         ax, ay = group_axis(list(p.blobs))
         senses = {s for s, _, _ in p.matches[robot]}
         front_known = len(senses) == 1

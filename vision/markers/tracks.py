@@ -9,7 +9,6 @@ project's gated optimal assignment (`vision.kalman`), one colour at a time
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from vision.config import KalmanConfig, WindowConfig
 from vision.kalman import KalmanTrack, assign, cost_matrix
