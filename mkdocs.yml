@@ -48,6 +48,8 @@ nav:
       - Finding the target: readme/vision-detection.md
       - Tracking and robot track: readme/vision-tracking.md
       - Behaviour: readme/behaviour.md
+  - Camera network:
+      - Camera network (seed 004): readme/network.md
   - Safety and performance:
       - What stops the robot: readme/safety.md
       - Reliability: readme/reliability.md

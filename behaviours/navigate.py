@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from behaviours.types import Behaviour, Command
-from drivers.types import BaseState, PanTiltState
+from core.types import BaseState, PanTiltState
 from vision.types import Percept
 
 

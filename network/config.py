@@ -6,8 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from drivers.errors import ConfigError
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.errors import ConfigError
+from core.schema import apply_overrides, load, read_yaml, spec
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from behaviours.navigate import Navigate, NavigateConfig
-from drivers.types import BaseState, Pose2D, RangeReading
+from core.types import BaseState, Pose2D, RangeReading
 from fakes.building.world import BuildingWorld
 from network.robot_agent import RobotAgent
 

@@ -34,7 +34,7 @@ def launch(config: str, overrides: list[str], camera: str | None = None, duratio
     names = [c.name for c in cfg.cameras] if cfg.cameras else [c.name for c in spec.cameras]
     if camera is not None:
         if camera not in names:
-            from drivers.errors import ConfigError
+            from core.errors import ConfigError
             raise ConfigError(f"--camera: {camera!r} is not one of {names}")
         return subprocess.call(_cmd("agent", config, ["--camera", camera], overrides, log_level))
     children = [subprocess.Popen(_cmd("agent", config, ["--camera", n], overrides, log_level)) for n in names]

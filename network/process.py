@@ -45,7 +45,7 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
     spec = load_building(base / cfg.world)
     names = _cameras(cfg, spec)
     if camera not in names:
-        from drivers.errors import ConfigError
+        from core.errors import ConfigError
         raise ConfigError(f"--camera: {camera!r} is not one of the config's cameras {names}")
     entry = next((c for c in cfg.cameras if c.name == camera), None)
     source = entry.source if entry else "sim"
@@ -112,7 +112,7 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
 
 def _run_real_camera(agent, bus, source: str, handle) -> int:
     import cv2
-    from drivers.errors import ConfigError
+    from core.errors import ConfigError
 
     cap = cv2.VideoCapture(source)
     if not cap.isOpened():

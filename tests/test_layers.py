@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PROJECT = ("core", "drivers", "vision", "behaviours", "fakes", "robot", "bench")
+PROJECT = ("core", "drivers", "vision", "behaviours", "fakes", "network", "robot", "bench")
 
 # what each package may import of the project (besides itself); robot/ and bench/ assemble everything
 ALLOWED = {
@@ -21,6 +21,9 @@ ALLOWED = {
     "behaviours": {"core", "vision"},  # vision's Percept is what a behaviour consumes
     "drivers": {"core"},
     "fakes": {"core", "drivers"},  # value types, transports, ptys: never a driver's codec (below)
+    # seed 004's camera agents, beside robot/: the marker detector, the navigate behaviour, and in
+    # simulation the building; never robot/ (which starts them) nor a driver
+    "network": {"core", "vision", "behaviours", "fakes"},
 }
 
 

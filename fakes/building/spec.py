@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.schema import apply_overrides, load, read_yaml, spec
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from behaviours.navigate import Navigate
-from drivers.types import BaseState, Pose2D, RangeReading
+from core.types import BaseState, Pose2D, RangeReading
 
 
 def state(theta=0.0, ranges=()):

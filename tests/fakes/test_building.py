@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from fakes.building.render import CameraView
 from fakes.building.spec import load_building
 from fakes.building.world import BuildingWorld

@@ -40,6 +40,7 @@ def intruder(port: int, stop: threading.Event) -> None:
         s.close()
 
 
+@pytest.mark.slow  # three processes for 12 s of simulated building (~30 s on 2 loaded cores)
 def test_two_agent_processes_learn_their_overlap_and_ignore_a_foreign_peer(tmp_path):
     key = tmp_path / "network.key"
     key.write_bytes(os.urandom(24).hex().encode())
