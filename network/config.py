@@ -1,4 +1,4 @@
-"""configs/network.yaml: the camera network's own config, validated like every config (keys in docs/readme/network.md)."""
+"""configs/network/building.yaml: the camera network's own config, validated like every config (keys in docs/readme/network.md)."""
 
 from __future__ import annotations
 

@@ -71,7 +71,7 @@ def test_two_agent_processes_learn_their_overlap_and_ignore_a_foreign_peer(tmp_p
 def test_robot_network_refuses_an_unknown_camera_and_a_bad_key(tmp_path, capsys):
     from robot.cli import main
 
-    assert main(["network", str(ROOT / "configs" / "network.yaml"), "--camera", "Z"]) == 2
+    assert main(["network", str(ROOT / "configs" / "network" / "building.yaml"), "--camera", "Z"]) == 2
     assert "--camera: 'Z' is not one of ['A', 'B', 'C', 'D', 'E']" in capsys.readouterr().err
     bad = tmp_path / "n.yaml"
     bad.write_text("zenoh: {mode: mesh}\n")

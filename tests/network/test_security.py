@@ -48,7 +48,7 @@ def test_the_deployment_zenoh_config_is_valid_for_zenoh_and_kept_whole(tmp_path)
 
     root = Path(__file__).resolve().parents[2]
     cfgfile = tmp_path / "n.yaml"
-    cfgfile.write_text("zenoh: {config_file: configs/network-zenoh-secure.json5, router: tls/10.0.0.2:7447}\n")
+    cfgfile.write_text("zenoh: {config_file: configs/network/zenoh-secure.json5, router: tls/10.0.0.2:7447}\n")
     conf = zenoh_config(load_network_config(cfgfile), 0, 5, root)
     assert json.loads(conf.get_json("access_control/enabled")) is True
     assert json.loads(conf.get_json("listen/endpoints")) == ["tls/0.0.0.0:7447"]

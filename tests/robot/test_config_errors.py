@@ -79,12 +79,7 @@ def test_overrides_are_validated_like_the_file() -> None:
 
 
 def test_every_shipped_config_is_valid() -> None:
-    from network.config import load_network_config
-
     for path in sorted((REPO / "configs").glob("*.yaml")):
-        if path.name == "network.yaml":  # the camera network's own config (robot network), not a robot's
-            assert load_network_config(path).name == "building"
-            continue
         cfg = load_config(path)
         assert cfg.source == str(path)
 

@@ -1,4 +1,4 @@
-# `robot network configs/network.yaml`: seed 004's camera network on the simulated building, one process per
+# `robot network configs/network/building.yaml`: seed 004's camera network on the simulated building, one process per
 # camera agent over Zenoh (peers on 127.0.0.1, no multicast). Keys: docs/readme/network.md.
 name: building
 world: worlds/network/building.yaml
