@@ -88,6 +88,9 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
             if payload == b"stop":
                 break
             state = json.loads(payload)
+            if state["k"] < 0:  # the world's roll call before step 1: only say we are here
+                bus.put_raw(f"sim/ack/{camera}", json.dumps({"k": state["k"]}).encode())
+                continue
             t = state["t"]
             handle(t)
             if not state["cameras"].get(camera, {"alive": True})["alive"]:

@@ -62,7 +62,7 @@ def test_two_agent_processes_learn_their_overlap_and_ignore_a_foreign_peer(tmp_p
     s = json.loads(out.read_text())
     assert s["steps"] == 120 and sorted(s["reports"]) == ["A", "B"]
     a, b = s["reports"]["A"], s["reports"]["B"]
-    assert a["frames"] == b["frames"] >= 119 and a["heard"].get("B", 0) > 10 and b["heard"].get("A", 0) > 10
+    assert a["frames"] == b["frames"] == 120 and a["heard"].get("B", 0) > 10 and b["heard"].get("A", 0) > 10
     assert a["neighbours"] == ["B"] and b["neighbours"] == ["A"]
     assert s["routes"] == [] and s["rejected"] > 0  # the forged route never reached the robots
     assert a["rejected"] > 0 and b["rejected"] > 0
