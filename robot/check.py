@@ -108,7 +108,8 @@ def check_robot(robot: Robot, out: TextIO) -> int:
     print("\n# one reading of each sensor", file=out)
     st = base.state()
     fresh = st.timestamp >= t_open
-    _base_reading(st, fresh, out)
+    silent = silent_sensors(robot.config.base, st) if fresh else []
+    _base_reading(st, fresh, out, silent)
     if pantilt is not None:
         p = pantilt.position()
         print(f"head: pan {math.degrees(p.pan):+.1f} deg, tilt {math.degrees(p.tilt):+.1f} deg, zoom {p.zoom:.2f}"
@@ -124,10 +125,6 @@ def check_robot(robot: Robot, out: TextIO) -> int:
     else:
         print(f"camera: NO FRAME within {REPORT_TIMEOUT:.0f} s (is the camera plugged in and free? "
               "is `camera.source` right?)", file=out)
-    silent = silent_sensors(robot.config.base, st) if fresh else []
-    for name in silent:
-        print(f"NOT REPORTING: {name} is declared but sent no reading (is it wired and powered? "
-              "or remove it from the config)", file=out)
     if not ok:
         print("\nnot every device reported in time: see above", file=out)
         return 1
@@ -190,7 +187,12 @@ def _flags(values: tuple[bool, ...], bumpers: bool = False) -> str:
     return f"{len(values)}, " + (f"ACTIVE: {' '.join(pressed)}" if pressed else "all clear")
 
 
-def _base_reading(st: BaseState, fresh: bool, out: TextIO) -> None:
+def _base_reading(st: BaseState, fresh: bool, out: TextIO, silent: list[str]) -> None:
+    """The base's one reading; `silent` names the declared obstacle sensors that sent nothing.
+
+    They are listed under the ranges line, which never says "none fitted" for
+    rangers the config declares (that read as if nothing were missing).
+    """
     if not fresh:
         print("base: NO REPORT since it was opened (check the cable and that the base is switched on)", file=out)
     p = st.pose
@@ -208,12 +210,15 @@ def _base_reading(st: BaseState, fresh: bool, out: TextIO) -> None:
     if st.stalled:
         print(f"stall: {_flags(st.stalled)}", file=out)
     if not st.ranges:
-        print("ranges: none fitted", file=out)
-        return
-    print(f"ranges ({len(st.ranges)}):", file=out)
+        print(f"ranges: {len(silent)} declared, none reporting:" if silent else "ranges: none fitted", file=out)
+    else:
+        print(f"ranges ({len(st.ranges)}):", file=out)
     for i, r in enumerate(st.ranges):
         d = f"{r.distance:.3f} m" if r.distance is not None else f"no echo (beyond {r.max_range:.1f} m)"
         print(f"  {i:2d} at {math.degrees(r.angle):+6.1f} deg: {d}", file=out)
+    for name in silent:
+        print(f"  NOT REPORTING: {name} is declared but sent no reading (is it wired and powered? "
+              "or remove it from the config)", file=out)
 
 
 def _fmt(v: Any) -> str:

@@ -94,6 +94,19 @@ def test_check_names_each_declared_ranger_that_never_reported(silent_board: str,
     assert "3 declared sensor(s) never reported" in out
 
 
+def test_check_does_not_call_declared_silent_rangers_none_fitted(silent_board: str,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """'ranges: none fitted' above 'NOT REPORTING: base.ranges[0]' contradicted itself: the rangers are fitted."""
+    main(["check", PWM, "--set", f"base.port={silent_board}", "--set", "camera.fake=true"])
+    lines = capsys.readouterr().out.splitlines()
+    assert "ranges: none fitted" not in lines
+    at = next(i for i, ln in enumerate(lines) if ln.startswith("ranges:"))
+    assert lines[at] == "ranges: 3 declared, none reporting:"
+    # each silent one named right under it, not after the camera line
+    assert [ln.split(" (")[0] for ln in lines[at + 1:at + 4]] == [
+        f"  NOT REPORTING: base.ranges[{i}]" for i in range(3)]
+
+
 def test_check_passes_when_the_rangers_report(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["check", PWM, "--set", "fake=true"]) == 0
     assert "NOT REPORTING" not in capsys.readouterr().out
