@@ -121,7 +121,10 @@ def drive(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | Non
     report(res, out)
     if not res.done:
         print(f"drive {res.why}; the base was stopped", file=err)
-    return 0 if res.done else 3
+    if res.done:
+        return 0
+    # Ctrl-C / SIGTERM ends every command with 130 (the exit table), also in the middle of a move
+    return 130 if stop_flag.is_set() else 3
 
 
 def report(res: DriveResult, out: TextIO) -> None:

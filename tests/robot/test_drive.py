@@ -134,3 +134,30 @@ def test_drive_mixed_real_base_over_tcp_in_real_time(capsys: pytest.CaptureFixtu
     assert abs(dist - 0.3) <= 0.01 and abs(turned) < 1.0
     assert abs(dist - true_dist) <= 0.01 * true_dist, (dist, true_dist)
     assert wall >= 1.5  # 0.3 m at 0.2 m/s cannot take less in real time: the driver ran on the real clock
+
+
+@pytest.mark.slow  # a whole simulated robot opened and driven
+def test_ctrl_c_during_the_move_stops_the_base_and_exits_130(monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """Ctrl-C mid-move exits 130 as every other command does (the docs' exit table), not 3 (a move cut short).
+
+    The signal is sent to this very process once the robot is open and the move is starting, so it
+    lands in the move loop, not in open().
+    """
+    import os
+    import signal
+
+    import robot.drive as drive_mod
+
+    real_move = drive_mod.move
+
+    def move_after_ctrl_c(*args: object, **kwargs: object) -> object:
+        os.kill(os.getpid(), signal.SIGINT)
+        return real_move(*args, **kwargs)
+
+    monkeypatch.setattr(drive_mod, "move", move_after_ctrl_c)
+    code = main(["drive", CONFIGS["sim"], "--forward", "1.0", "--set", FEW_FRAMES[0]])
+    cap = capsys.readouterr()
+    assert code == 130, cap.out + cap.err
+    assert "interrupted (Ctrl-C)" in cap.out
+    assert cap.err.count("the base was stopped") == 1, cap.err
