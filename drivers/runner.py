@@ -234,7 +234,9 @@ class Runner(abc.ABC):
         if self._failure is None:
             self._failure, self._where = exc, where
             if not self._closed:
-                log.error("%s: %s failed on %s: %r", self.name, where, self.port.url, exc)
+                # INFO, not ERROR: check() raises it (named) to the command on the device's next call, and
+                # the command reports it; an ERROR here printed the same failure a second and third time
+                log.info("%s: %s failed on %s: %r", self.name, where, self.port.url, exc)
                 hook = self.on_failure
                 if hook is not None:
                     try:

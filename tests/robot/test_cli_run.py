@@ -76,3 +76,18 @@ def test_status_line_shows_state_rate_target_battery_and_factor() -> None:
     assert "12.3 V" in last and "sim x4.2" in last
     line.close()
     assert buf.getvalue().endswith("\n")
+
+
+@pytest.mark.slow  # a whole-robot run: the Kobuki driver against its fake until the world pulls the cable
+def test_a_failed_device_is_reported_once_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
+    """The pulled cable was printed three times (the runner's ERROR log, `error:`, the summary's `exit:`).
+
+    Standard error says it once; the summary on standard output keeps its `exit:` line (a contract).
+    """
+    code = main(["run", str(REPO / "configs" / "kobuki.yaml"), "--set", "fake=true", "--world",
+                 "base_cable_pulled.yaml", "--duration", "12", "--no-status"])
+    cap = capsys.readouterr()
+    assert code == 2, cap.out + cap.err
+    assert cap.err.count("port went away") == 1, cap.err
+    assert cap.err.startswith("error: base (kobuki, fake): poll on "), cap.err
+    assert cap.out.count("port went away") == 1 and "exit: error: base (kobuki, fake)" in cap.out, cap.out
