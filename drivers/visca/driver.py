@@ -104,10 +104,12 @@ class ViscaPanTilt(PanTilt):
             if seen is not None and seen is not self.model:
                 log.warning("%s: camera says it is an %s but the config says %s; ranges and speeds follow the "
                             "config", self.name, seen.name, self.model.name)
-            self._info = DeviceInfo(kind="pantilt", model=seen.name if seen else f"VISCA model {model_id:#06x}",
+            # twins share a model id (the D31 answers as the D30): name the head as configured then
+            said = self.config.model if seen is self.model else seen.name if seen else f"VISCA model {model_id:#06x}"
+            self._info = DeviceInfo(kind="pantilt", model=said,
                                     firmware=f"ROM {rom:04X}", port=self.config.port,
                                     details={"vendor": vendor, "model_id": model_id, "sockets": sockets,
-                                             "configured_model": self.model.name})
+                                             "configured_model": self.config.model})
         except (DeviceError, ValueError) as exc:  # some VISCA heads do not answer it: not fatal
             s.take_errors()
             log.warning("%s: no usable version answer (%s); assuming %s", self.name, exc, self.model.name)

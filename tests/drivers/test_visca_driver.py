@@ -147,6 +147,19 @@ def test_close_clears_and_stops():
         r.cam.move_to(0.0, 0.0)
 
 
+def test_an_evi_d31_is_named_as_configured_not_as_its_d30_twin(caplog):
+    """The D31 answers with the D30's model id; `robot check` said "configured model: EVI-D30" for a D31 config."""
+    r = Rig(model="EVI-D31")
+    try:
+        r.cam.open()
+        info = r.cam.info
+        assert info.details["configured_model"] == "EVI-D31" and info.model == "EVI-D31"
+        assert info.details["model_id"] == 0x0402
+        assert "says it is" not in caplog.text  # the id is the D31's own: no mismatch warning
+    finally:
+        r.close()
+
+
 def test_each_model_moves_in_its_own_units():
     for model, deg in (("EVI-D30", 45.0), ("EVI-D70", 150.0)):
         r = Rig(model=model, options=None)
