@@ -57,9 +57,10 @@ behaviour:
   # Seed 000's head gains are P 0.26, I 0.2, D 0.2 (the code's defaults). With this loop's
   # delays (a camera frame, a tick, and a tick for the command to reach the head) that I gain
   # leaves the head loop unstable (robot tune); these keep the seed's D, trim P and I, and
-  # give over 45 degrees of phase margin.
-  pan: {kp: 0.2, ki: 0.01, kd: 0.2}
-  tilt: {kp: 0.2, ki: 0.01, kd: 0.2}
+  # give over 45 degrees of phase margin. The filter and limit are the ones these gains were
+  # measured with (a section given in part now keeps the seed's 0.0 and 0.5 for the keys left out).
+  pan: {kp: 0.2, ki: 0.01, kd: 0.2, derivative_filter: 0.05, integral_limit: 1.0}
+  tilt: {kp: 0.2, ki: 0.01, kd: 0.2, derivative_filter: 0.05, integral_limit: 1.0}
   head_return_gain: 1.5
 loop:
   rate: 20

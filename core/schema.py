@@ -267,7 +267,13 @@ class _Loader:
         for name, f in fields.items():
             p = _join(path, name)
             if name in v:
-                out = self.value(hints[name], v[name], p, dict(f.metadata) if f.metadata else None)
+                given = v[name]
+                if (isinstance(given, dict) and dataclasses.is_dataclass(hints[name])
+                        and f.default_factory is not _MISSING):
+                    # a section given in part is its own default with those keys changed, not the bare
+                    # class: `turn: {kd: 0.1}` keeps the turn loop's P 1.8 (the class says 1.0)
+                    given = _overlay(dump(f.default_factory()), given)
+                out = self.value(hints[name], given, p, dict(f.metadata) if f.metadata else None)
                 if out is _MISSING:
                     ok = False
                 else:
@@ -283,6 +289,12 @@ class _Loader:
             self.fail(path, str(exc))
             return _MISSING
         return obj
+
+
+def _overlay(default: Any, given: dict) -> dict:
+    """`given` over a field's dumped default, one level deep (a nested section is overlaid at its own level,
+    and a tagged one given with another `type` must not inherit the default type's keys)."""
+    return {**default, **given} if isinstance(default, dict) else given
 
 
 def _closest(word: str, choices: list[str]) -> str | None:
@@ -438,7 +450,7 @@ def _list_item_dataclass(tp: Any) -> Any:
     return None
 
 
-def describe(cls: Any, prefix: str = "", *, detail: bool = False) -> list[Any]:
+def describe(cls: Any, prefix: str = "", *, detail: bool = False, defaults: dict | None = None) -> list[Any]:
     """(key path, type, default, doc) rows for documenting a schema in the README.
 
     Nested dataclasses follow their own row with dotted paths. The members
@@ -447,7 +459,9 @@ def describe(cls: Any, prefix: str = "", *, detail: bool = False) -> list[Any]:
     of a list of dataclasses as `path[].key`, so every key a file may hold
     has a row. With `detail=True` the rows are `FieldDoc`s that also carry
     the unit and the enforced bounds, and a default built by a factory is
-    shown as its value unless its keys have rows of their own.
+    shown as its value unless its keys have rows of their own. `defaults` are
+    the enclosing field's factory-made values (`behaviour.pan.kp` is 0.26,
+    not PidGains' bare 1.0), which the loader also fills in for keys left out.
     """
     rows: list[Any] = []
     hints = get_type_hints(cls)
@@ -466,6 +480,8 @@ def describe(cls: Any, prefix: str = "", *, detail: bool = False) -> list[Any]:
             default = dump(f.default_factory())
         else:
             default = "(see below)"
+        if defaults is not None and f.name in defaults and not isinstance(defaults[f.name], dict):
+            default = defaults[f.name]
         type_text = _type_name(tp)
         if detail and tagged:
             type_text = "a mapping with `type`: " + ", ".join(repr(n) for n, _ in tagged)
@@ -484,7 +500,9 @@ def describe(cls: Any, prefix: str = "", *, detail: bool = False) -> list[Any]:
             for name, member in tagged:
                 rows.extend(describe(member, f"{path}[type={name}]", detail=detail))
         elif nested is not None:
-            rows.extend(describe(nested, path, detail=detail))
+            made = (dump(f.default_factory()) if dataclasses.is_dataclass(tp) and f.default_factory is not _MISSING
+                    else defaults.get(f.name) if defaults is not None else None)
+            rows.extend(describe(nested, path, detail=detail, defaults=made if isinstance(made, dict) else None))
         elif items is not None:
             rows.extend(describe(items, f"{path}[]", detail=detail))
     return rows

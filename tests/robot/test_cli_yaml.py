@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from pathlib import Path
 
@@ -70,3 +72,22 @@ def test_a_binary_config_is_one_clear_error(tmp_path: Path) -> None:
 def test_evi_d31_is_accepted_as_the_readme_lists_it() -> None:
     cfg = load_config("configs/pioneer.yaml", ["pantilt.model=EVI-D31"])
     assert cfg.pantilt.model == "EVI-D31"
+
+
+def test_a_partial_section_keeps_the_rest_of_its_default() -> None:
+    """`--set behaviour.turn.kd=0.1` took the turn loop's P from its default 1.8 to PidGains' bare 1.0.
+
+    A section given in part is the section's own default with those keys changed, as a partial config
+    is the default follower with those keys changed (issue 14, item 5).
+    """
+    default = load_config(None).behaviour
+    cfg = load_config(None, ["behaviour.turn.kd=0.1", "behaviour.pan.ki=0.1"]).behaviour
+    assert cfg.turn == dataclasses.replace(default.turn, kd=0.1)
+    assert cfg.pan == dataclasses.replace(default.pan, ki=0.1)
+    assert cfg.distance_pid == default.distance_pid
+
+
+def test_a_partial_pwm_channel_keeps_its_default_channel() -> None:
+    """`--set base.throttle.inverted=true` put the throttle on channel 1 (the class default), the steering's."""
+    base = load_config("configs/pwm.yaml", ["base.throttle.inverted=true"]).base
+    assert base.throttle.inverted and base.throttle.channel == 3 and base.steering.channel == 1
