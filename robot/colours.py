@@ -27,7 +27,8 @@ def colours(args: argparse.Namespace) -> int:
         raise ConfigError(f"--box {args.box}: x and y must be 0 or more")
     H, W = image.shape[:2]
     if x + w > W or y + h > H:
-        raise ConfigError(f"--box {args.box}: outside the {W}x{H} image")
+        raise ConfigError(f"--box {args.box}: reaches outside the {W}x{H} image (it ends at x {x + w}, y {y + h}); "
+                          "give a box inside the image")
     # the same robust learning as robot track --init: the box's core, its majority colour, widened
     # tolerances; a box drawn round a ball holds background in its corners
     cls = learn_target_colour(image, box, space=args.space, name=getattr(args, "name", None) or "target")

@@ -38,6 +38,15 @@ def test_box_outside_the_image_is_a_clear_error(tmp_path: Path, capsys) -> None:
     assert "outside the 40x40 image" in capsys.readouterr().err
 
 
+def test_a_box_partly_outside_says_where_it_ends_and_what_to_give(tmp_path: Path, capsys) -> None:
+    """Only its corner is outside: "outside the image" alone read as if the box missed the image."""
+    path = tmp_path / "snap.png"
+    cv2.imwrite(str(path), np.zeros((40, 40, 3), np.uint8))
+    assert main(["colours", str(path), "--box", "30,30,20,20"]) == 2
+    assert ("--box 30,30,20,20: reaches outside the 40x40 image (it ends at x 50, y 50); "
+            "give a box inside the image") in capsys.readouterr().err
+
+
 def test_a_target_coloured_like_its_background_is_warned_about(tmp_path: Path, capsys) -> None:
     # A red ball on a floor of the same red, the rest of the image red too: its colours say nothing.
     rng = np.random.default_rng(4)
