@@ -1,5 +1,5 @@
 """The shipped platform configs (package data): the default robot and what `robot init` starts from.
 
-Found with `importlib.resources.files("configs")` (robot/paths.py), so they
+Found with `importlib.resources.files("configs")` (core/paths.py), so they
 are there in an installed copy as in the checkout.
 """

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
 from core.errors import ConfigError
+from core.paths import resolve_beside, resolve_world
 from core.schema import apply_overrides, load, read_yaml, spec
 
 
@@ -39,8 +40,21 @@ class NetworkConfig:
 
 
 def load_network_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> NetworkConfig:
+    """The config with the files it names made absolute, by the same rule as a robot config's world.
+
+    Why: the agents are started from wherever the user stands; a config copied
+    out of the checkout with its files beside it must still find them
+    (core/paths.py: next to the config, the current directory, the shipped worlds).
+    """
     data = apply_overrides(read_yaml(path), list(overrides))
-    return load(NetworkConfig, data or {}, source=str(path))
+    cfg = load(NetworkConfig, data or {}, source=str(path))
+    cfg = replace(cfg, world=str(resolve_world(cfg.world, "world", path).resolve()))
+    if cfg.key_file is not None:
+        cfg = replace(cfg, key_file=str(resolve_beside(cfg.key_file, "key_file", path).resolve()))
+    if cfg.zenoh.config_file is not None:
+        z = replace(cfg.zenoh, config_file=str(resolve_beside(cfg.zenoh.config_file, "zenoh.config_file", path).resolve()))
+        cfg = replace(cfg, zenoh=z)
+    return cfg
 
 
 def read_key(cfg: NetworkConfig, base: Path) -> bytes | None:

@@ -3,7 +3,7 @@
 Every device section names its driver by `type`; every real device can be
 switched to its fake with `fake: true`. Precedence: file < --set on the
 command line. The world file named in a config (or by --world) is found
-next to the config first (robot/paths.py).
+next to the config first (core/paths.py).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from drivers.p2os.config import P2OSConfig
 from drivers.visca.config import ViscaConfig
 from core.errors import ConfigError
 from core.schema import apply_overrides, load, read_yaml, spec
-from robot.paths import resolve_world, shipped
+from core.paths import resolve_world, shipped
 from vision.config import PerceptionConfig
 
 DEFAULT_CONFIG = "configs/sim.yaml"
@@ -167,7 +167,7 @@ class RobotConfig:
                 if getattr(d, "type", "") not in ("sim", "none") and not getattr(d, "fake", False)]
 
     def world_path(self, override: str | Path | None = None) -> Path:
-        """The world file: `override` (`--world`) or `sim.world`, found by robot/paths.py's one rule."""
+        """The world file: `override` (`--world`) or `sim.world`, found by core/paths.py's one rule."""
         if override:
             return resolve_world(override, "--world", self.source or None)
         return resolve_world(self.sim.world, "sim.world", self.source or None)

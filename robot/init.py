@@ -4,7 +4,7 @@ The README used to say "copy the closest platform file"; the copy then kept
 `sim.world: ../worlds/default.yaml`, which means nothing outside the
 checkout. Here the shipped file (package data, so this works from an
 installed copy) is written with its world named as a shipped world
-(`default.yaml`, found by robot/paths.py's rule) and its `name:` set to the
+(`default.yaml`, found by core/paths.py's rule) and its `name:` set to the
 new file's, and it is loaded back before the command says it is done. An
 existing file is never overwritten.
 """
@@ -38,7 +38,7 @@ def target_path(name: str) -> Path:
 
 def config_text(platform: str, name: str) -> str:
     """The shipped config of `platform`, re-pointed to a shipped world and renamed `name`, with a header."""
-    from robot.paths import shipped
+    from core.paths import shipped
 
     if platform not in PLATFORMS:
         raise ConfigError(f"--platform: {platform!r}, expected one of {', '.join(PLATFORMS)}")

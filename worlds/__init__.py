@@ -2,5 +2,5 @@
 
 Found with `importlib.resources.files("worlds")`; a world path in a config
 that is not next to the config or in the current directory is looked up
-here (robot/paths.py, docs/readme/cli.md).
+here (core/paths.py, docs/readme/cli.md).
 """

@@ -1,6 +1,6 @@
 """World paths and `robot init` (issue 14 item 2): a config works wherever it is, installed or in the checkout.
 
-`sim.world` and `--world` follow one rule (robot/paths.py): absolute as
+`sim.world` and `--world` follow one rule (core/paths.py): absolute as
 given, else next to the config, then the current directory, then the
 package's own worlds/. The end-to-end cases run the real `robot` entry point
 in a fresh process from a directory outside the checkout.
@@ -23,7 +23,7 @@ from core.errors import ConfigError
 from robot.cli import main
 from robot.config import load_config
 from robot.init import PLATFORMS, config_text, target_path
-from robot.paths import resolve_world, shipped, world_candidates
+from core.paths import resolve_world, shipped, world_candidates
 
 ROOT = Path(__file__).resolve().parents[2]
 

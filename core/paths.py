@@ -9,8 +9,12 @@ the config. One rule now serves both keys (docs/readme/cli.md):
 2. a relative path is looked for next to the config file,
 3. then in the current directory,
 4. then, when it is a bare file name or a path inside a `worlds` folder
-   (`default.yaml`, `worlds/occlusion.yaml`, `../worlds/default.yaml`), in
-   the package's own worlds/ (package data, so an installed copy has them).
+   (`default.yaml`, `worlds/occlusion.yaml`, `../worlds/default.yaml`,
+   `worlds/network/building.yaml`), in the package's own worlds/ (package
+   data, so an installed copy has them).
+
+Other files a config names (the camera network's Zenoh config and key file)
+follow rules 1-3 (`resolve_beside`).
 
 A world found nowhere is a ConfigError naming the key (`sim.world` or
 `--world`) and every path tried.
@@ -39,8 +43,11 @@ def world_candidates(value: str | Path, config_source: str | Path | None = None)
     if config_source:
         tried.append(Path(config_source).parent / p)
     tried.append(Path.cwd() / p)
-    if p.parent.name in ("", "worlds"):
+    if p.parent == Path("."):
         tried.append(shipped("worlds") / p.name)
+    elif "worlds" in p.parts:
+        inside = p.parts[len(p.parts) - 1 - p.parts[::-1].index("worlds") + 1:]
+        tried.append(shipped("worlds").joinpath(*inside))
     out: list[Path] = []
     for t in tried:
         if not any(_same(t, o) for o in out):
@@ -59,6 +66,22 @@ def resolve_world(value: str | Path, key: str, config_source: str | Path | None 
     raise ConfigError(f"{key}: world file {str(value)!r} not found (tried {where}); expected an existing world "
                       "file: absolute, next to the config, in the current directory, or a shipped world's name "
                       "(default.yaml)", str(config_source) if config_source else None)
+
+
+def resolve_beside(value: str | Path, key: str, config_source: str | Path | None = None) -> Path:
+    """A file a config names: absolute as given, else next to the config, else in the current directory.
+
+    Why: a config copied elsewhere keeps working with the files copied beside
+    it, and one in the checkout keeps working from the checkout's root.
+    """
+    p = Path(value).expanduser()
+    tried = [p] if p.is_absolute() else ([Path(config_source).parent / p] if config_source else []) + [Path.cwd() / p]
+    for t in tried:
+        if t.is_file():
+            return t
+    where = "; ".join(str(t) for t in tried)
+    raise ConfigError(f"{key}: file {str(value)!r} not found (tried {where}); expected an existing file, absolute, "
+                      "next to the config or in the current directory", str(config_source) if config_source else None)
 
 
 def _same(a: Path, b: Path) -> bool:
