@@ -1,0 +1,1 @@
+"""The camera network's shipped config and Zenoh security sample (package data)."""

@@ -1,0 +1,1 @@
+"""The camera network's shipped building (package data, core/paths.py)."""
