@@ -183,6 +183,9 @@ class Testbed:
     def scene(self, t: float) -> np.ndarray:
         """What the projector shows at t (BGR scene levels, table texture)."""
         pr = self.world.projector
+        if pr.plain is not None:
+            tw, th = self.tex_size
+            return np.full((th, tw, 3), pr.plain[::-1], np.uint8)
         epoch = int(t // pr.change_every)
         img = self._layout(epoch).copy()
         rng = np.random.default_rng((self.world.seed, epoch, 2))

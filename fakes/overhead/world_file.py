@@ -44,6 +44,7 @@ class Projector:
     pedestrians: int = spec(6, ge=0, doc="projected walking figures")
     change_every: float = spec(5.0, gt=0.0, doc="the scene's palette and layout change this often", unit="s")
     gain: float = spec(0.30, ge=0.0, le=0.4, doc="how bright projected light looks on the table (camera grey per scene level)")
+    plain: tuple[int, int, int] | None = spec(None, doc="project only this [r, g, b] colour (no roads, fields or pedestrians)")
 
 
 @dataclass(frozen=True)

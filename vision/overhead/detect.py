@@ -77,11 +77,12 @@ def fill(mask: np.ndarray, dilate: int = 0, close: int = 5) -> np.ndarray:
     """Dilate `dilate` times (3x3) then close with a `close`-pixel ellipse: fills the windscreen hole."""
     out = mask
     if dilate > 0:
-        out = cv2.dilate(out, _kernel(3), iterations=dilate, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        out = cv2.dilate(out, _kernel(3), iterations=dilate, borderType=cv2.BORDER_REPLICATE)
     if close > 1:
-        # Outside the window is background: OpenCV's default border lets the erosion half of the
-        # closing treat it as foreground, which glues a blob near the edge to the window's edge.
-        out = cv2.morphologyEx(out, cv2.MORPH_CLOSE, _kernel(close), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+        # Replicate the window's edge: OpenCV's default border lets the erosion half of the closing
+        # treat the outside as foreground (a blob near the edge grows to it), a zero border would
+        # erode a blob the edge cuts.
+        out = cv2.morphologyEx(out, cv2.MORPH_CLOSE, _kernel(close), borderType=cv2.BORDER_REPLICATE)
     return fill_holes(out)
 
 
@@ -119,8 +120,9 @@ def make_blob(xs: np.ndarray, ys: np.ndarray, split: bool = False) -> Blob:
 def cut(xs: np.ndarray, ys: np.ndarray, n: int, size: CarSize | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """The seed's superblob division: a cut perpendicular to the fitted line at the centroid, repeated.
 
-    The part sizes decide where to repeat: a part still worth two or more
-    cars (by the share of `n` its area gives it) is cut again. Two cars side
+    For three or more the area says where: the cut leaves n // 2 cars' worth
+    of pixels on one side, and each side is cut again until every part is one
+    car (two cars: the centroid, as the seed draws it). Two cars side
     by side make a blob whose fitted line runs across them, so when the car's
     size is known the cut along the line is tried too and the one whose
     halves look more like cars (length and width) wins.
@@ -128,12 +130,14 @@ def cut(xs: np.ndarray, ys: np.ndarray, n: int, size: CarSize | None = None) -> 
     if n <= 1 or xs.size < 2:
         return [(xs, ys)]
     b = make_blob(xs, ys)
-    options = [b.axis] if size is None else [b.axis, b.axis + np.pi / 2.0]
+    options = [b.axis] if size is None or n != 2 else [b.axis, b.axis + np.pi / 2.0]
     best: list[tuple[np.ndarray, np.ndarray]] = []
     best_score = np.inf
+    k = n // 2
     for axis in options:
         along = (xs - b.cx) * np.cos(axis) + (ys - b.cy) * np.sin(axis)
-        halves = [(xs[sel], ys[sel]) for sel in (along < 0.0, along >= 0.0)]
+        at = 0.0 if n == 2 else float(np.quantile(along, k / n))
+        halves = [(xs[sel], ys[sel]) for sel in (along < at, along >= at)]
         if any(h[0].size < 2 for h in halves):
             continue
         score = 0.0
@@ -145,12 +149,7 @@ def cut(xs: np.ndarray, ys: np.ndarray, n: int, size: CarSize | None = None) -> 
             best, best_score = halves, score
     if not best:
         return [(xs, ys)]
-    parts = []
-    total = float(xs.size)
-    for hx, hy in best:
-        k = int(round(n * hx.size / total))
-        parts.extend(cut(hx, hy, max(1, k), size))
-    return parts
+    return cut(*best[0], k, size) + cut(*best[1], n - k, size)
 
 
 def split_by_centres(xs: np.ndarray, ys: np.ndarray, centres: Sequence[tuple[float, float]],
