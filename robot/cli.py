@@ -188,6 +188,13 @@ def _track_args(t: argparse.ArgumentParser) -> None:
     _common(t)
 
 
+def _overhead_args(ov: argparse.ArgumentParser) -> None:
+    from robot.overhead import add_arguments
+
+    add_arguments(ov)
+    _common(ov)
+
+
 def _colours_args(co: argparse.ArgumentParser) -> None:
     co.add_argument("image")
     co.add_argument("--box", required=True, help="x,y,w,h of the target in the image (pixels)")
@@ -271,6 +278,7 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None]]] = [
     ("init", "write a new config from a platform's shipped one, ready to run where it is written", _init_args),
     ("fake", "serve a byte-level fake device on a pty, TCP or UDP port", _fake_args),
     ("track", "run the configured perception over recorded video, write a CSV", _track_args),
+    ("overhead", "track a fleet of identical cars from an overhead camera (seed 003)", _overhead_args),
     ("colours", "learn a colour class from a box in an image and print its config block", _colours_args),
     ("states", "print the behaviour's state machine (text, dot, or png/svg with Graphviz)", _states_args),
     ("tune", "model each control loop with python-control and print its margins (extra: tune)", _config_only_args),
@@ -393,6 +401,9 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "track":
         from robot import track
         return track.run(args)
+    if args.command == "overhead":
+        from robot import overhead
+        return overhead.main(args)
     if args.command == "colours":
         from robot.colours import colours
         return colours(args)
