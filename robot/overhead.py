@@ -266,46 +266,27 @@ def run(cfg: OverheadConfig, source: FrameSource, outputs: Outputs, names: Seque
         link: "object | None" = None, duration: float | None = None, truth: Outputs | None = None) -> dict:
     """Calibrate, identify, track every frame; returns a summary (frames, ms per frame, seen share)."""
     tracker: FleetTracker | None = None
-    hom: Homography | None = None
     frames = source.frames()
     steps: list[float] = []
     seen = total = 0
     if link is None:
-        hom = calibrate(cfg, source)
-        tracker = FleetTracker(fleet_config(cfg), hom, source.size)
+        tracker = FleetTracker(fleet_config(cfg), calibrate(cfg, source), source.size)
     for t, frame in frames:
         if duration is not None and t > duration:
             break
+        if truth is not None and isinstance(source, SimSource):
+            truth.write([CarReport(tr.name, tr.t, tr.x, tr.y, tr.heading, tr.vx, tr.vy, tr.visible)
+                         for tr in source.testbed.truth(t)])
         if link is not None:
-            while tracker is None or not tracker.tracks:
-                req = link.next_request()
-                if req is None:
-                    raise ConfigError(f"link.wait: no identification from the controller within {cfg.link.wait} s")
-                if req.kind == "calibrate":
-                    try:
-                        hom = calibrate(cfg, source)
-                        tracker = FleetTracker(fleet_config(cfg), hom, source.size)
-                        req.answer({"ok": True, "homography": hom.H.tolist()})
-                    except ConfigError as exc:
-                        req.answer({"ok": False, "error": str(exc)})
-                elif req.kind == "identify":
-                    if tracker is None:
-                        req.answer({"ok": False, "error": "calibrate first"})
-                        continue
-                    try:
-                        reps = tracker.identify(frame, req.names, t)
-                        req.answer({"ok": True, "cars": [r.as_dict() for r in reps]})
-                        outputs.write(reps)
-                        link.publish(reps)
-                    except IdentificationError as exc:
-                        req.answer({"ok": False, "error": str(exc)})
-            else:
-                _answer_late(link, cfg, source, t, frame, tracker)
-                reps = _step(tracker, frame, t, steps)
-                outputs.write(reps)
-                link.publish(reps)
-                seen += sum(r.seen for r in reps)
-                total += len(reps)
+            if tracker is None or not tracker.tracks:
+                tracker = _handshake(cfg, source, link, tracker, frame, t, outputs)
+                continue
+            _answer_late(link, cfg, source, t, frame, tracker)
+            reps = _step(tracker, frame, t, steps)
+            outputs.write(reps)
+            link.publish(reps)
+            seen += sum(r.seen for r in reps)
+            total += len(reps)
         else:
             assert tracker is not None
             if not tracker.tracks:
@@ -321,12 +302,36 @@ def run(cfg: OverheadConfig, source: FrameSource, outputs: Outputs, names: Seque
                 seen += sum(r.seen for r in reps)
                 total += len(reps)
             outputs.write(reps)
-        if truth is not None and isinstance(source, SimSource):
-            truth.write([CarReport(tr.name, tr.t, tr.x, tr.y, tr.heading, tr.vx, tr.vy, tr.visible)
-                         for tr in source.testbed.truth(t)])
     ms = sorted(1000.0 * s for s in steps)
     return {"frames": len(steps), "ms_median": ms[len(ms) // 2] if ms else math.nan,
             "seen": seen / total if total else math.nan}
+
+
+def _handshake(cfg: OverheadConfig, source: FrameSource, link, tracker: FleetTracker | None,
+               frame: np.ndarray, t: float, outputs: Outputs) -> FleetTracker:
+    """Answer the controller's requests on this frame until it has calibrated and identified the fleet."""
+    while tracker is None or not tracker.tracks:
+        req = link.next_request()
+        if req is None:
+            raise ConfigError(f"link.wait: no calibration and identification from the controller within {cfg.link.wait} s")
+        if req.kind == "calibrate":
+            try:
+                tracker = FleetTracker(fleet_config(cfg), calibrate(cfg, source), source.size)
+                req.answer({"ok": True, "homography": tracker.hom.H.tolist()})
+            except ConfigError as exc:
+                req.answer({"ok": False, "error": str(exc)})
+        elif tracker is None:
+            req.answer({"ok": False, "error": "identify: calibrate first"})
+        else:
+            try:
+                reps = tracker.identify(frame, req.names, t)
+            except IdentificationError as exc:
+                req.answer({"ok": False, "error": str(exc)})
+                continue
+            req.answer({"ok": True, "cars": [r.as_dict() for r in reps]})
+            outputs.write(reps)
+            link.publish(reps)
+    return tracker
 
 
 def _step(tracker: FleetTracker, frame: np.ndarray, t: float, steps: list[float]) -> list[CarReport]:
