@@ -30,8 +30,8 @@ from typing import Iterator, Literal, Sequence, TextIO
 import cv2
 import numpy as np
 
-from drivers.errors import ConfigError
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.errors import ConfigError
+from core.schema import apply_overrides, load, read_yaml, spec
 from vision.overhead.calibrate import Board, CalibrationError, Homography, from_chessboard, from_corners
 from vision.overhead.fleet import FleetConfig, FleetTracker, IdentificationError
 from vision.overhead.report import COLUMNS, CarReport

@@ -26,7 +26,7 @@ import queue
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from vision.overhead.report import CarReport
 
 log = logging.getLogger(__name__)

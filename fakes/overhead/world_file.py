@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, Union
 
-from drivers.schema import apply_overrides, load, read_yaml, spec
+from core.schema import apply_overrides, load, read_yaml, spec
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from fakes.overhead.testbed import Testbed as Bed
 from fakes.overhead.world_file import load_world
 from robot.cli import main

@@ -12,7 +12,7 @@ pytest.importorskip("zenoh")
 from fakes.overhead.controller import ControllerStub  # noqa: E402
 from robot.overhead import OverheadConfig, Outputs, SimSource, run  # noqa: E402
 from robot.overhead_link import TrackerLink, parse_names  # noqa: E402
-from drivers.schema import load  # noqa: E402
+from core.schema import load  # noqa: E402
 
 
 def _free_port() -> int:

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from drivers.errors import ConfigError
+from core.errors import ConfigError
 from fakes.overhead.testbed import Testbed as Bed, camera_homography
 from fakes.overhead.world_file import load_world, world_from_dict
 
