@@ -112,10 +112,13 @@ class FleetTracker:
     def identify(self, image: np.ndarray, names: Sequence[str], t: float) -> list[CarReport]:
         """Find every car in one frame and name them left to right along the table's x."""
         gray = _gray(image)
-        found = [b for b in blobs(fill(threshold(gray, self.cfg.threshold), self.cfg.dilate, self.cfg.close), self.size)]
+        found = blobs(fill(threshold(gray, self.cfg.threshold), self.cfg.dilate, self.cfg.close), self.size)
         if len(found) != len(names):
             raise IdentificationError(f"identification: the controller named {len(names)} cars "
                                       f"({', '.join(names)}) but {len(found)} car-shaped blobs are in view")
+        for b in found:
+            if not b.split:
+                b.cx, b.cy = refine(gray, b, self.cfg.threshold)
         found.sort(key=lambda b: self.hom.to_table(b.cx, b.cy)[0])
         self.tracks = [self._new_track(name, gray, b, t) for name, b in zip(names, found)]
         return [self._report(tr, t, True) for tr in self.tracks]
