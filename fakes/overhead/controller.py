@@ -64,3 +64,38 @@ class ControllerStub:
     def close(self) -> None:
         self._sub.undeclare()
         self.session.close()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the controller's side once and print every answer as one JSON object (tests run it as a process).
+
+    A separate process, because Zenoh's runtime threads outlive a closed
+    session, and a test process that later forks (robot scenarios) must not
+    carry them.
+    """
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m fakes.overhead.controller")
+    ap.add_argument("--prefix", required=True)
+    ap.add_argument("--connect", required=True, help="the tracker's endpoint, e.g. tcp/127.0.0.1:7448")
+    ap.add_argument("--names", required=True, help="comma-separated car names, left to right")
+    ap.add_argument("--reports", type=int, default=10, help="wait for this many reports")
+    ap.add_argument("--timeout", type=float, default=20.0)
+    args = ap.parse_args(argv)
+    names = args.names.split(",")
+    ctl = ControllerStub(args.prefix, [args.connect])
+    try:
+        out = {"identify_first": ctl.identify(names, args.timeout),
+               "bad_payload": ctl.send_raw_identify(b"not json", args.timeout),
+               "calibrate": ctl.calibrate(args.timeout),
+               "wrong_count": ctl.identify(names[:1], args.timeout),
+               "identify": ctl.identify(names, args.timeout)}
+        out["reports"] = ctl.wait_reports(args.reports, args.timeout)
+    finally:
+        ctl.close()
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
