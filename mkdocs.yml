@@ -48,6 +48,7 @@ nav:
       - Finding the target: readme/vision-detection.md
       - Tracking and robot track: readme/vision-tracking.md
       - Behaviour: readme/behaviour.md
+      - Overhead fleet tracker (robot overhead): readme/overhead.md
   - Camera network:
       - Camera network (seed 004): readme/network.md
   - Safety and performance:

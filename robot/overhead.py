@@ -162,7 +162,7 @@ class VideoSource(FrameSource):
 
     def __init__(self, source: str, fps: float) -> None:
         from robot.track import open_source
-        self._it, self.fps = open_source(source, fps)
+        self._it, self.fps, _ = open_source(source, fps)
         self.live = source.isdigit()
         first = next(self._it, None)
         if first is None:
