@@ -1,4 +1,4 @@
-"""The `robot` command: run, scenarios, check, init, fake, track, colours, states, tune, drive, replay, snapshot, plot, teleop, network.
+"""The `robot` command: run, scenarios, check, init, fake, track, colours, states, tune, drive, replay, snapshot, plot, teleop, network, overhead.
 
 Every command takes --set path.to.key=value (repeatable, validated like the
 file), --log-level and --log-file. Errors a user can fix (a bad config, a
