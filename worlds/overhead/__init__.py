@@ -1,0 +1,1 @@
+"""The overhead testbed's shipped worlds (package data, core/paths.py)."""
