@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from robot.cli import main
 
@@ -113,6 +113,9 @@ def test_every_subcommand_survives_a_generated_bad_file(command: str, content: b
 def test_generated_numbers_are_refused_or_accepted_but_never_crash(command: str, option: str, value: str,
                                                                    capsys: pytest.CaptureFixture[str]) -> None:
     """Property: a number option never lets a traceback through; refusals are exit 2 naming the option."""
+    if command == "fake p2os" and option == "--tcp":
+        # a port in range is a good argument: the fake would serve on it until killed
+        assume(not (value.strip().lstrip("+-").isdigit() and 0 <= int(value) <= 65535))
     argv = command.split() + [option, value]
     if command in ("run", "teleop", "snapshot", "scenarios", "drive"):
         argv += ["/no/such/config.yaml"]  # stop right after parsing: the config is not found
