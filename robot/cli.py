@@ -189,7 +189,7 @@ def _track_args(t: argparse.ArgumentParser) -> None:
 
 
 def _overhead_args(ov: argparse.ArgumentParser) -> None:
-    from robot.overhead import add_arguments
+    from robot.overhead_args import add_arguments
 
     add_arguments(ov)
     _common(ov)

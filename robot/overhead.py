@@ -364,23 +364,15 @@ def _answer_late(link, cfg, source, t, frame, tracker) -> None:
 
 # -- command line -----------------------------------------------------------------------------------
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("config", nargs="?", default="configs/overhead.yaml", help="overhead config (default configs/overhead.yaml)")
-    p.add_argument("--sim", default=None, metavar="WORLD", help="run on the simulated testbed of this world file")
-    p.add_argument("--source", default=None, help="camera index, video file or folder (overrides camera.source)")
-    p.add_argument("--names", default=None, help="comma-separated car names, left to right (overrides fleet)")
-    p.add_argument("--csv", default=None, metavar="FILE", help="write name,t,x,y,heading,vx,vy,seen rows here")
-    p.add_argument("--jsonl", default=None, metavar="FILE", help="write one JSON object per car per frame here")
-    p.add_argument("--truth", default=None, metavar="FILE", help="with --sim: the ground truth, same columns")
-    p.add_argument("--zenoh", action="store_true", help="turn the controller link on (link.zenoh)")
-    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds of frames")
-
-
 def main(args: argparse.Namespace) -> int:
     overrides = list(args.overrides)
     if args.zenoh:
         overrides.append("link.zenoh=true")
-    cfg = load_overhead_config(args.config, overrides)
+    from core.paths import resolve_beside, resolve_world, shipped
+    config = args.config or str(shipped("configs") / "overhead" / "table.yaml")
+    cfg = load_overhead_config(str(resolve_beside(config, "CONFIG")), overrides)
+    if args.sim:
+        args.sim = str(resolve_world(args.sim, "--sim"))
     if args.truth and not args.sim:
         raise ConfigError("--truth: only the simulated testbed (--sim WORLD) has a ground truth")
     source: FrameSource = SimSource(args.sim) if args.sim else VideoSource(args.source or cfg.camera.source, cfg.camera.fps)

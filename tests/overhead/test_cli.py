@@ -24,7 +24,7 @@ def test_sim_run_writes_the_contract_columns_and_tracks(tmp_path, capsys):
     w = tmp_path / "w.yaml"
     w.write_text(WORLD)
     out, truth = tmp_path / "o.csv", tmp_path / "t.csv"
-    assert main(["overhead", "configs/overhead.yaml", "--sim", str(w), "--csv", str(out), "--truth", str(truth)]) == 0
+    assert main(["overhead", "configs/overhead/table.yaml", "--sim", str(w), "--csv", str(out), "--truth", str(truth)]) == 0
     with open(out) as f:
         assert next(csv.reader(f)) == list(COLUMNS)
     reps, tru = read_csv(out), read_csv(truth)
@@ -44,7 +44,7 @@ def test_folder_of_images_with_a_board_image_and_names(tmp_path):
         cv2.imwrite(str(frames / f"f{i}.png"), tb.render(i / 30, i))
     cv2.imwrite(str(tmp_path / "board.png"), tb.render_board())
     out = tmp_path / "o.jsonl"
-    code = main(["overhead", "configs/overhead.yaml", "--source", str(frames), "--names", "left,right",
+    code = main(["overhead", "configs/overhead/table.yaml", "--source", str(frames), "--names", "left,right",
                  "--set", f"calibration.image={tmp_path / 'board.png'}", "--jsonl", str(out)])
     assert code == 0
     lines = out.read_text().splitlines()
@@ -54,16 +54,16 @@ def test_folder_of_images_with_a_board_image_and_names(tmp_path):
 def test_a_bad_key_is_named_by_its_path(tmp_path, capsys):
     w = tmp_path / "w.yaml"
     w.write_text(WORLD)
-    assert main(["overhead", "configs/overhead.yaml", "--sim", str(w), "--set", "tracker.threshold=999"]) == 2
+    assert main(["overhead", "configs/overhead/table.yaml", "--sim", str(w), "--set", "tracker.threshold=999"]) == 2
     assert "tracker.threshold" in capsys.readouterr().err
-    assert main(["overhead", "configs/overhead.yaml", "--sim", str(w), "--set", "calibration.method=guess"]) == 2
+    assert main(["overhead", "configs/overhead/table.yaml", "--sim", str(w), "--set", "calibration.method=guess"]) == 2
     assert "calibration.method" in capsys.readouterr().err
 
 
 def test_wrong_names_count_is_a_clear_error(tmp_path, capsys):
     w = tmp_path / "w.yaml"
     w.write_text(WORLD)
-    assert main(["overhead", "configs/overhead.yaml", "--sim", str(w), "--names", "x,y,z"]) == 2
+    assert main(["overhead", "configs/overhead/table.yaml", "--sim", str(w), "--names", "x,y,z"]) == 2
     assert "named 3 cars" in capsys.readouterr().err
 
 

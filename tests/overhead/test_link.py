@@ -35,7 +35,7 @@ def test_controller_calibrates_identifies_and_receives_the_stream(tmp_path):
     endpoint = f"tcp/127.0.0.1:{port}"
     out_csv = tmp_path / "o.csv"
     tracker = subprocess.Popen(
-        [sys.executable, "-m", "robot.cli", "overhead", "configs/overhead.yaml", "--sim", str(world), "--zenoh",
+        [sys.executable, "-m", "robot.cli", "overhead", "configs/overhead/table.yaml", "--sim", str(world), "--zenoh",
          "--set", f"link.prefix={prefix}", "--set", f'link.listen=["{endpoint}"]', "--set", "link.wait=40",
          "--csv", str(out_csv)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -1,0 +1,1 @@
+"""The overhead tracker's shipped testbed config (package data)."""
