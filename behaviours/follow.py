@@ -103,6 +103,7 @@ class FollowBehaviour(Behaviour):
         self._label: str | None = None  # the followed target's class: re-acquire only the same
         self._lost_side = 0.0  # +1 left, -1 right: where the target was heading when last seen
         self._lost_moving = False
+        self._last_distance = math.inf  # m, the followed target's range when last seen
         self.drive_limits: DriveLimits | None = None
         self.chase_v = c.max_v
         self.set_drive_limits(drive_limits)
@@ -116,6 +117,12 @@ class FollowBehaviour(Behaviour):
             top = c.chase_v if top is None else min(c.chase_v, top)
         self.chase_v = max(c.max_v, top) if top is not None else c.max_v
         self.dist_pid.out_max = self.chase_v
+        rev = c.max_reverse if c.chase_reverse is None else max(c.max_reverse, c.chase_reverse)
+        if limits is not None:
+            rev = min(rev, max(c.max_reverse, limits.max_v))
+        self.chase_reverse = rev
+        self.track.max_speed = 1.5 * self.chase_v  # faster than this the base could not follow anyway
+        self.dist_pid.out_min = -rev
 
     # ---- conditions (named in TRANSITIONS) -------------------------------
     def target_visible(self, event=None) -> bool:
@@ -181,6 +188,8 @@ class FollowBehaviour(Behaviour):
             if t.distance is not None:
                 self.track.observe(percept.timestamp, state.pose.x, state.pose.y, state.pose.theta, t.bearing,
                                    t.distance)
+                # the smoothed track's range, not the last reading: a half-hidden target's range jumps
+                self._last_distance = math.hypot(self.track.x - state.pose.x, self.track.y - state.pose.y)
                 self._note_heading(state)
 
     def _matches(self, t: TargetEstimate, state: BaseState) -> bool:
@@ -370,11 +379,46 @@ class FollowBehaviour(Behaviour):
             w = self.turn_pid.update(0.0, -t.bearing, now)
         ff = c.feedforward if self.state == "follow" else 0.0
         w = max(-c.max_w, min(c.max_w, w + ff * self.target_turn_rate))
-        if self.state == "centre" or t.distance is None:
+        if t.distance is None or (self.state == "centre" and not self._moving()):
             return Command(0.0, w, pan=pan, tilt=tilt, reason="centring")
-        v = self.dist_pid.update(0.0, c.distance - t.distance, now) + ff * self.target_range_rate
-        v = max(-c.max_reverse, min(self._speed_cap(t.distance - c.distance, state), v)) * max(0.0, math.cos(t.bearing))
-        return Command(v, w, pan=pan, tilt=tilt, reason=f"following at {t.distance:.2f} m")
+        # a moving target is not waited for while centring: its distance is kept all along (a target
+        # walking round the robot close by would otherwise come under the camera before it is centred)
+        ff = c.feedforward if self._moving() else ff
+        error = t.distance - c.distance
+        rate = self.target_range_rate
+        if rate > 0 and error < 0:
+            # already inside the set distance: the receding-rate estimate lags a target turning back at the
+            # robot (a sharp turn), so its feedforward fades out over one tolerance band and the base brakes
+            rate *= max(0.0, 1.0 + error / self.cfg.chase_ramp)
+        v = self.dist_pid.update(0.0, -error, now) + ff * rate
+        v = max(-self._reverse_cap(error, state), min(self._speed_cap(error, state), v)) * max(0.0, math.cos(t.bearing))
+        why = "centring" if self.state == "centre" else "following"
+        return Command(v, w, pan=pan, tilt=tilt, reason=f"{why} at {t.distance:.2f} m")
+
+    def _moving(self) -> bool:
+        """The target is moving now (its track's speed), not just seen once."""
+        return self.track.valid and self.track.predict(self._now, 0.0).speed > self.cfg.moving_speed
+
+    def _reverse_cap(self, error: float, state: BaseState) -> float:
+        """Backing-up speed limit: max_reverse for a target standing too close, rising to chase_reverse as a
+        target comes at the robot (a sharp-turning path folding back); braked by any range behind."""
+        c = self.cfg
+        if self.chase_reverse <= c.max_reverse or self.target_range_rate >= -c.moving_speed:
+            return c.max_reverse
+        share = min(1.0, max(0.0, -error / c.chase_ramp))
+        cap = c.max_reverse + share * (self.chase_reverse - c.max_reverse)
+        cap = max(cap, min(self.chase_reverse, -self.target_range_rate + c.distance_pid.kp * max(0.0, -error)))
+        behind = self._nearest_behind(state)
+        if behind is not None:
+            decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
+            room = max(0.0, behind - c.obstacle.stop_distance - c.obstacle.clear_margin)
+            cap = min(cap, max(c.max_reverse, math.sqrt(2.0 * decel * room)))
+        return cap
+
+    def _nearest_behind(self, state: BaseState) -> float | None:
+        cone = math.radians(self.cfg.obstacle.cone_deg)
+        near = [r.distance for r in state.ranges if r.distance is not None and abs(_wrap(r.angle - math.pi)) <= cone]
+        return min(near) if near else None
 
     def _speed_cap(self, error: float, state: BaseState) -> float:
         """Forward speed limit: the cruise speed (max_v) near the set distance or for a target that is not
@@ -424,9 +468,18 @@ class FollowBehaviour(Behaviour):
         # a target passing close by sweeps round faster than the bearing error alone would turn the body
         across = (rx * p.vy - ry * p.vx) / (d * max(d, c.distance / 2)) if d > 1e-6 else 0.0
         w = max(-c.max_w, min(c.max_w, c.turn.kp * b + c.feedforward * across))
+        if self._last_distance < c.close_loss * c.distance:
+            # lost close by: under the camera or passing beside it, where the bearing of a point this near
+            # means little; back off to widen the view and turn hard toward the side it was going
+            side = self._lost_side or (1.0 if self._last_bearing >= 0 else -1.0)
+            w = side * c.max_w
+            return Command(-self._reverse_cap(-c.distance, state), w, pan=pan,
+                           reason=f"{why}: lost close by, backing off and turning {'left' if side > 0 else 'right'}")
         along = (p.vx * rx + p.vy * ry) / d if d > 1e-6 else 0.0  # the target's speed away from the robot
         v = c.distance_pid.kp * (d - c.distance) + along
-        v = max(0.0, min(self._speed_cap(d - c.distance, state), v)) * max(0.0, math.cos(b))
+        # too close (a target that came at the robot and went under the camera): back off to see it again
+        v = max(-self._reverse_cap(d - c.distance, state), min(self._speed_cap(d - c.distance, state), v)) \
+            * max(0.0, math.cos(b))
         return Command(v, w, pan=pan, reason=f"{why}: toward the predicted track ({math.degrees(b):+.0f} deg, {d:.1f} m)")
 
     def _head_base(self, axis: str, reported: float) -> float:
@@ -444,6 +497,13 @@ class FollowBehaviour(Behaviour):
     def _search_command(self, state: BaseState, head: PanTiltState | None) -> Command:
         sc = self.cfg.search
         direction = self._search_direction()
+        cand = self._predicted
+        if cand is not None and sc.mode != "sweep" and abs(cand.bearing) < math.pi / 2:
+            # a candidate the tracker has but does not trust yet (too new, or just slipped out of the frame's
+            # edge): turning on past it would lose it; turn toward it, no faster than the search turns
+            b = cand.bearing
+            w = math.copysign(min(sc.rate, abs(b) * self.cfg.turn.kp), b)
+            return Command(0.0, w, reason=f"searching: turning toward a candidate ({math.degrees(b):+.0f} deg)")
         if sc.mode == "circle":
             return Command(sc.circle_speed, direction * sc.circle_speed / sc.circle_radius, reason="searching: circle")
         if sc.mode == "sweep" and head is not None and self.head_limits is not None:

@@ -69,10 +69,18 @@ class FollowConfig:
     chase_v: float | None = spec(None, gt=0.0, le=5.0, unit="m/s",
                                  doc="top forward speed while the target pulls away (null: the base's own limit); "
                                      "max_v is then the cruise speed near the set distance, not a cap")
+    chase_reverse: float | None = spec(None, ge=0.0, le=5.0, unit="m/s",
+                                       doc="top backing-up speed while the target comes at the robot (null: "
+                                           "max_reverse, no faster); below it max_reverse caps backing off a target "
+                                           "standing too close. Ranges behind, where the base has them, brake it "
+                                           "as ranges ahead brake the chase")
     chase_ramp: float = spec(0.4, gt=0.0, le=5.0, unit="m", doc="distance error over which the speed limit rises "
                              "from max_v to chase_v")
     predict_time: float = spec(2.0, ge=0.0, le=30.0, unit="s", doc="after losing a moving target, drive toward where "
                                "its track (odometry + bearing + range) predicts it this long, then look on")
+    close_loss: float = spec(0.6, ge=0.0, le=1.0, doc="a moving target lost nearer than this share of the set "
+                             "distance (under or beside the camera) is looked for by backing off and turning hard "
+                             "toward the side it was going, not by its track's bearing")
     moving_speed: float = spec(0.1, ge=0.0, le=5.0, unit="m/s", doc="the target counts as moving above this speed")
     reacquire_confidence: float = spec(0.3, ge=0.0, le=1.0, doc="search and re-acquire take only a candidate with "
                                        "at least this confidence (its match to the target's model)")

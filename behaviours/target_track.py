@@ -31,10 +31,14 @@ class TrackPoint:
 class TargetTrack:
     """First-order smoothed position and velocity from sightings (body pose + bearing + range)."""
 
-    def __init__(self, position_filter: float = 0.15, velocity_filter: float = 0.4, max_gap: float = 0.5) -> None:
+    def __init__(self, position_filter: float = 0.15, velocity_filter: float = 0.4, max_gap: float = 0.5,
+                 max_speed: float = math.inf) -> None:
         self.position_filter = position_filter  # s, smoothing of the measured point (range noise)
         self.velocity_filter = velocity_filter  # s, smoothing of the velocity
         self.max_gap = max_gap  # s: a longer gap between sightings restarts the velocity estimate
+        # m/s: a prediction never moves faster (a range that jumps, as a half-hidden target's or a wrong
+        # blob's does, makes a velocity no target has; the follower sets its own top speed's reach here)
+        self.max_speed = max_speed
         self.x = self.y = 0.0
         self.vx = self.vy = 0.0
         self.stamp: float | None = None
@@ -78,4 +82,7 @@ class TargetTrack:
         dt = 0.0 if self.stamp is None else min(max(0.0, now - self.stamp), horizon)
         # too few sightings for a velocity: the last position only
         vx, vy = (self.vx, self.vy) if self.samples >= 3 else (0.0, 0.0)
+        speed = math.hypot(vx, vy)
+        if speed > self.max_speed:
+            vx, vy = vx * self.max_speed / speed, vy * self.max_speed / speed
         return TrackPoint(self.x + vx * dt, self.y + vy * dt, vx, vy)

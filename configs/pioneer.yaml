@@ -53,6 +53,7 @@ behaviour:
   type: follow
   distance: 1.0
   max_v: 0.3
+  chase_reverse: 0.5         # back off a target that comes at the robot (a path folding back) up to 0.5 m/s
   search: {mode: sweep, sweep_range_deg: 90, sweep_rate_deg: 60}   # seed 000: sweep the head first, then turn the body
   # Seed 000's head gains are P 0.26, I 0.2, D 0.2 (the code's defaults). With this loop's
   # delays (a camera frame, a tick, and a tick for the command to reach the head) that I gain

@@ -45,6 +45,7 @@ behaviour:
   type: follow
   distance: 1.0
   max_v: 0.3
+  chase_reverse: 0.5         # back off a target that comes at the robot (a path folding back) up to 0.5 m/s
 loop:
   rate: 20
 sim:

@@ -199,3 +199,89 @@ def test_a_target_passing_close_by_is_turned_after_faster_than_the_bearing_alone
         assert r.b.state == "reacquire" and "predicted track" in r.cmd.reason
         turns.append(r.cmd.w)
     assert turns[0] > turns[1] + 0.2
+
+
+def coming_at(t0: float, speed: float = 0.5, start: float = 1.0):
+    """From time t0, walking straight at a body that (in these scripts) does not move."""
+    return lambda t: seen(max(0.3, start - speed * (t - t0)), 0.0)
+
+
+def test_backing_off_speeds_up_to_chase_reverse_when_the_target_comes_at_the_robot() -> None:
+    backs = []
+    for rev in (None, 0.5):
+        r = Run(FollowConfig(max_v=0.3, chase_reverse=rev))
+        r.go(0.5, seen(1.0, 0.0))
+        backs.append(r.go(0.8, coming_at(r.t)).v)  # 0.6 m and closing at 0.5 m/s
+    assert backs[0] == pytest.approx(-0.1, abs=1e-3)  # max_reverse alone: 0.1 m/s
+    assert backs[1] < -0.3  # chase_reverse: backing off nearly as fast as it comes
+
+
+def test_a_target_standing_too_close_is_backed_off_at_max_reverse_only() -> None:
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5))
+    r.go(0.5, seen(1.0, 0.0))
+    assert r.go(3.0, seen(0.5, 0.0)).v == pytest.approx(-0.1, abs=1e-3)
+
+
+def test_chase_reverse_brakes_for_a_range_behind() -> None:
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5))
+    r.go(0.5, seen(1.0, 0.0))
+    for _ in range(16):
+        r.t += 1.0 / RATE
+        tg = coming_at(0.5)(r.t)
+        st = BaseState(r.t, Pose2D(0.0, 0.0, 0.0), ranges=(RangeReading(math.pi, 0.5),))
+        r.cmd = r.b.step(Percept(r.t, targets=(tg,), followed_id=tg.id), st, r.t)
+    assert -0.1 - 1e-3 <= r.cmd.v < 0.0  # no room behind beyond stop + margin: no faster than max_reverse
+
+
+def test_centring_a_moving_target_keeps_its_distance() -> None:
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5))
+    # seen 30 deg off to the left, walking at the robot: centring must not stand still meanwhile
+    cmd = r.go(0.6, lambda t: seen(1.0 - 0.5 * t, 0.577 * (1.0 - 0.5 * t)))
+    assert r.b.state == "centre"
+    assert cmd.v < -0.05 and cmd.w > 0
+
+
+def test_centring_a_still_target_turns_in_place() -> None:
+    r = Run()
+    cmd = r.go(0.3, seen(1.5, 0.9))
+    assert r.b.state == "centre" and cmd.v == 0.0 and cmd.w > 0
+
+
+def test_a_receding_rate_does_not_push_the_robot_on_inside_the_set_distance() -> None:
+    # walking away, then turning back: the receding-rate estimate lags, the command must not
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5, max_accel=10.0, max_jerk=100.0))  # the controller, unramped
+    r.go(0.5, seen(1.0, 0.0))
+    r.go(1.0, pulling_away(r.t))
+    t1 = r.t
+    cmd = r.go(0.45, lambda t: seen(1.5 - 1.5 * (t - t1), 0.0))  # back to 0.83 m within 0.45 s
+    assert cmd.v < 0.15
+
+
+def test_a_moving_target_lost_close_by_is_looked_for_backing_off_and_turning_hard() -> None:
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5))
+    r.go(1.0, lambda t: seen(0.8 - 0.4 * t, -0.2 - 0.2 * t))  # coming in on the right to 0.57 m, passing close by
+    r.go(0.5, None)
+    assert r.b.state == "reacquire"
+    assert "lost close by" in r.cmd.reason
+    assert r.cmd.v < 0.0 and r.cmd.w < -0.5  # backing off, turning right hard
+
+
+def test_search_turns_toward_a_candidate_the_tracker_does_not_trust_yet() -> None:
+    r = Run()
+    r.go(0.5)
+    assert r.cmd.w > 0  # searching left
+    cand = TargetEstimate(1, Rect(100, 100, 20, 20), (110.0, 110.0), 400.0, math.radians(-25), 0.0, 1.8,
+                          predicted=True)
+    cmd = r.go(0.5, cand)  # (the turn ramps at the angular acceleration limit)
+    assert r.b.state == "search" and cmd.w < 0 and "toward a candidate" in cmd.reason
+
+
+def test_a_prediction_never_moves_faster_than_the_track_allows() -> None:
+    from behaviours.target_track import TargetTrack
+
+    tr = TargetTrack(max_speed=0.9)
+    for k in range(10):  # a range jumping 0.5 m a frame: 10 m/s
+        tr.observe(0.1 * k, 0.0, 0.0, 0.0, 0.0, 1.0 + 0.5 * k)
+    p = tr.predict(1.9, 1.0)
+    assert p.speed == pytest.approx(0.9)
+    assert p.x == pytest.approx(tr.x + 0.9, abs=1e-6)
