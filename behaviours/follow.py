@@ -401,10 +401,13 @@ class FollowBehaviour(Behaviour):
 
     def _reverse_cap(self, error: float, state: BaseState) -> float:
         """Backing-up speed limit: max_reverse for a target standing too close, rising to chase_reverse as a
-        target comes at the robot (a sharp-turning path folding back); braked by any range behind."""
+        target comes at the robot (a sharp-turning path folding back); braked by any range behind, and only
+        where a ranger covers the rear: a base that cannot see behind it backs up at max_reverse at most."""
         c = self.cfg
         if self.chase_reverse <= c.max_reverse or self.target_range_rate >= -c.moving_speed:
             return c.max_reverse
+        if not self._sees_behind(state):
+            return c.max_reverse  # no ranger covers the rear: never back up blind faster than max_reverse
         share = min(1.0, max(0.0, -error / c.chase_ramp))
         cap = c.max_reverse + share * (self.chase_reverse - c.max_reverse)
         cap = max(cap, min(self.chase_reverse, -self.target_range_rate + c.distance_pid.kp * max(0.0, -error)))
@@ -414,6 +417,11 @@ class FollowBehaviour(Behaviour):
             room = max(0.0, behind - c.obstacle.stop_distance - c.obstacle.clear_margin)
             cap = min(cap, max(c.max_reverse, math.sqrt(2.0 * decel * room)))
         return cap
+
+    def _sees_behind(self, state: BaseState) -> bool:
+        """A ranger points into the rear cone (with or without an echo now): backing up is not blind."""
+        cone = math.radians(self.cfg.obstacle.cone_deg)
+        return any(abs(_wrap(r.angle - math.pi)) <= cone for r in state.ranges)
 
     def _nearest_behind(self, state: BaseState) -> float | None:
         cone = math.radians(self.cfg.obstacle.cone_deg)

@@ -43,7 +43,7 @@ behaviour:
   type: follow
   distance: 1.0
   max_v: 0.35                # seed 001 used 0.2 m/s; the default world's ball moves at 0.3
-  chase_reverse: 0.5         # back off a target that comes at the robot (a path folding back) up to 0.5 m/s
+  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; only with a ranger covering the rear (else max_reverse)
   search: {mode: rotate, rate: 0.62}   # seed 001: search by rotating at 0.62 rad/s
 loop:
   rate: 20

@@ -54,7 +54,7 @@ behaviour:
   type: follow
   distance: 1.2
   max_v: 0.5
-  chase_reverse: 0.5         # back off a target that comes at the robot (a path folding back) up to 0.5 m/s
+  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; only with a ranger covering the rear (else max_reverse)
   search: {mode: circle, circle_speed: 0.15, circle_radius: 0.4}   # seed 002: a circular search path
   obstacle: {stop_distance: 0.4}
   speech:                   # seed 002's voice prompts, through espeak-ng where installed

@@ -12,6 +12,7 @@ base:
     - {angle_deg: 0, x: 0.2, y: 0.0, max_range: 3.0}
     - {angle_deg: 30, x: 0.18, y: 0.1, max_range: 3.0}
     - {angle_deg: -30, x: 0.18, y: -0.1, max_range: 3.0}
+    - {angle_deg: 180, x: -0.2, y: 0.0, max_range: 3.0}   # rear: lets the follower back off fast (chase_reverse)
 camera:
   type: sim
   width: 320

@@ -22,15 +22,17 @@ def seen(x: float, y: float, conf: float = 1.0, label: str = "ball", tid: int = 
                           math.hypot(x, y), confidence=conf, label=label)
 
 
-def state(t: float, front: float | None = None) -> BaseState:
-    ranges = (RangeReading(0.0, front),) if front is not None else ()
+def state(t: float, front: float | None = None, rear: bool = True) -> BaseState:
+    """The base's state; `rear`: a rear ranger that sees nothing (the rear is known clear)."""
+    ranges = ((RangeReading(0.0, front),) if front is not None else ()) + ((RangeReading(math.pi, None),) if rear else ())
     return BaseState(t, Pose2D(0.0, 0.0, 0.0), ranges=ranges)
 
 
 class Run:
     def __init__(self, cfg: FollowConfig | None = None, limits: DriveLimits | None = BASE,
-                 head: PanTiltLimits | None = None) -> None:
+                 head: PanTiltLimits | None = None, rear: bool = True) -> None:
         self.b = FollowBehaviour(cfg or FollowConfig(max_v=0.3), RATE, head, limits)
+        self.rear = rear
         self.t = 0.0
         self.cmd = None
         self.head = PanTiltState(0.0, 0.0) if head is not None else None
@@ -40,7 +42,7 @@ class Run:
             self.t += 1.0 / RATE
             tg = where(self.t) if callable(where) else where
             p = Percept(self.t, targets=(tg,) if tg else (), followed_id=tg.id if tg else None)
-            self.cmd = self.b.step(p, state(self.t, front), self.t, self.head)
+            self.cmd = self.b.step(p, state(self.t, front, self.rear), self.t, self.head)
         return self.cmd
 
 
@@ -214,6 +216,12 @@ def test_backing_off_speeds_up_to_chase_reverse_when_the_target_comes_at_the_rob
         backs.append(r.go(0.8, coming_at(r.t)).v)  # 0.6 m and closing at 0.5 m/s
     assert backs[0] == pytest.approx(-0.1, abs=1e-3)  # max_reverse alone: 0.1 m/s
     assert backs[1] < -0.3  # chase_reverse: backing off nearly as fast as it comes
+
+
+def test_a_base_that_cannot_see_behind_never_backs_up_faster_than_max_reverse() -> None:
+    r = Run(FollowConfig(max_v=0.3, chase_reverse=0.5), rear=False)
+    r.go(0.5, seen(1.0, 0.0))
+    assert r.go(0.8, coming_at(r.t)).v == pytest.approx(-0.1, abs=1e-3)  # blind: max_reverse, not 0.5 m/s
 
 
 def test_a_target_standing_too_close_is_backed_off_at_max_reverse_only() -> None:
