@@ -120,6 +120,8 @@ OUTPUTS = [
     ("replay", "summary_json", "--summary-json"),
     ("scenarios", "json", "--json"),
     ("track", "out", "--out"), ("track", "annotate", "--annotate"),
+    ("overhead", "record", "--record"), ("overhead", "csv", "--csv"), ("overhead", "jsonl", "--jsonl"),
+    ("overhead", "truth", "--truth"),
     ("states", "out", "--out"), ("snapshot", "out", "--out"), ("plot", "out", "--out"),
 ]
 

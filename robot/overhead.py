@@ -25,7 +25,7 @@ import math
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Iterator, Literal, Sequence, TextIO
+from typing import Callable, Iterator, Literal, Sequence, TextIO
 
 import cv2
 import numpy as np
@@ -262,9 +262,17 @@ def read_csv(path: str | Path) -> list[CarReport]:
 
 # -- the run ----------------------------------------------------------------------------------------
 
+Observer = Callable[[float, np.ndarray, Sequence[CarReport], FleetTracker], None]
+
+
 def run(cfg: OverheadConfig, source: FrameSource, outputs: Outputs, names: Sequence[str] = (),
-        link: "object | None" = None, duration: float | None = None, truth: Outputs | None = None) -> dict:
-    """Calibrate, identify, track every frame; returns a summary (frames, ms per frame, seen share)."""
+        link: "object | None" = None, duration: float | None = None, truth: Outputs | None = None,
+        observers: Sequence[Observer] = ()) -> dict:
+    """Calibrate, identify, track every frame; returns a summary (frames, ms per frame, seen share).
+
+    Each observer (`--record`, `--view`) is called with (t, frame, reports, tracker) for every frame whose
+    reports were written, after they were written.
+    """
     tracker: FleetTracker | None = None
     frames = source.frames()
     steps: list[float] = []
@@ -279,12 +287,13 @@ def run(cfg: OverheadConfig, source: FrameSource, outputs: Outputs, names: Seque
                          for tr in source.testbed.truth(t)])
         if link is not None:
             if tracker is None or not tracker.tracks:
-                tracker = _handshake(cfg, source, link, tracker, frame, t, outputs)
+                tracker = _handshake(cfg, source, link, tracker, frame, t, outputs, observers)
                 continue
             _answer_late(link, cfg, source, t, frame, tracker)
             reps = _step(tracker, frame, t, steps)
             outputs.write(reps)
             link.publish(reps)
+            _notify(observers, t, frame, reps, tracker)
             seen += sum(r.seen for r in reps)
             total += len(reps)
         else:
@@ -302,13 +311,14 @@ def run(cfg: OverheadConfig, source: FrameSource, outputs: Outputs, names: Seque
                 seen += sum(r.seen for r in reps)
                 total += len(reps)
             outputs.write(reps)
+            _notify(observers, t, frame, reps, tracker)
     ms = sorted(1000.0 * s for s in steps)
     return {"frames": len(steps), "ms_median": ms[len(ms) // 2] if ms else math.nan,
             "seen": seen / total if total else math.nan}
 
 
 def _handshake(cfg: OverheadConfig, source: FrameSource, link, tracker: FleetTracker | None,
-               frame: np.ndarray, t: float, outputs: Outputs) -> FleetTracker:
+               frame: np.ndarray, t: float, outputs: Outputs, observers: Sequence[Observer] = ()) -> FleetTracker:
     """Answer the controller's requests on this frame until it has calibrated and identified the fleet."""
     while tracker is None or not tracker.tracks:
         req = link.next_request()
@@ -331,7 +341,14 @@ def _handshake(cfg: OverheadConfig, source: FrameSource, link, tracker: FleetTra
             req.answer({"ok": True, "cars": [r.as_dict() for r in reps]})
             outputs.write(reps)
             link.publish(reps)
+            _notify(observers, t, frame, reps, tracker)
     return tracker
+
+
+def _notify(observers: Sequence[Observer], t: float, frame: np.ndarray, reps: Sequence[CarReport],
+            tracker: FleetTracker) -> None:
+    for ob in observers:
+        ob(t, frame, reps, tracker)
 
 
 def _step(tracker: FleetTracker, frame: np.ndarray, t: float, steps: list[float]) -> list[CarReport]:
@@ -382,12 +399,22 @@ def main(args: argparse.Namespace) -> int:
     outputs = Outputs(args.csv, args.jsonl)
     truth = Outputs(args.truth, None) if args.truth else None
     link = None
+    observers: list = []
     try:
+        if getattr(args, "record", None):
+            observers.append(_open_recorder(args.record, cfg))
+        if getattr(args, "view", None):
+            observers.append(_open_view(args.view, cfg))
         if cfg.link.zenoh:
             from robot.overhead_link import TrackerLink
             link = TrackerLink(cfg.link)
-        summary = run(cfg, source, outputs, names, link, args.duration, truth)
+        summary = run(cfg, source, outputs, names, link, args.duration, truth, observers)
     finally:
+        for ob in reversed(observers):
+            try:
+                ob.close()
+            except Exception as exc:  # one broken output must not hide the others' results
+                log.error("closing %s: %s", type(ob).__name__, exc)
         outputs.close()
         if truth is not None:
             truth.close()
@@ -397,3 +424,35 @@ def main(args: argparse.Namespace) -> int:
     print(f"overhead: {summary['frames']} frames tracked, {summary['ms_median']:.2f} ms per frame (median, CPU), "
           f"{100 * summary['seen']:.1f} % of car-frames seen")
     return 0
+
+
+def _open_recorder(path: str, cfg: OverheadConfig):
+    """`--record`: the MCAP writer (robot/overhead_record.py); a missing library names the `record` extra."""
+    from core.schema import dump
+    from robot.extras import missing_extra
+
+    try:
+        from robot.overhead_record import OverheadRecorder
+    except ImportError as exc:
+        message = missing_extra("robot overhead --record", exc)
+        if message is None:
+            raise
+        raise ConfigError(message) from None
+    data = dump(cfg)
+    data.pop("source", None)
+    return OverheadRecorder(path, data, (cfg.car.length, cfg.car.width), (cfg.table.width, cfg.table.depth))
+
+
+def _open_view(spec: str, cfg: OverheadConfig):
+    """`--view`: the live page (robot/view/overhead_page.py); a missing aiohttp names the `view` extra."""
+    from robot.extras import missing_extra
+
+    try:
+        import aiohttp  # noqa: F401  (the page's server, imported in its thread)
+        from robot.view.overhead_page import open_overhead_view
+    except ImportError as exc:
+        message = missing_extra("robot overhead --view", exc)
+        if message is None:
+            raise
+        raise ConfigError(message) from None
+    return open_overhead_view(spec, (cfg.car.length, cfg.car.width))

@@ -17,3 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--truth", default=None, metavar="FILE", help="with --sim: the ground truth, same columns")
     p.add_argument("--zenoh", action="store_true", help="turn the controller link on (link.zenoh)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds of frames")
+    p.add_argument("--record", default=None, metavar="FILE.mcap",
+                   help="record every frame (JPEG), each car's report and the calibration to an MCAP file")
+    p.add_argument("--view", default=None, metavar="[HOST:]PORT",
+                   help="serve the live page: the frame with each car's outline, heading and name, and the cars' table")

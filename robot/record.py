@@ -218,18 +218,9 @@ class Recorder:
         from foxglove_schemas_protobuf.Log_pb2 import Log
         from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 
-        w = self._writer
         proto = {"/camera/image": CompressedImage, "/camera/annotations": ImageAnnotations, "/camera/depth": RawImage,
                  "/base/odom": FrameTransform, "/truth/odom": FrameTransform, "/log": Log}
-        ids: dict[str, int] = {}
-        for topic, cls in proto.items():
-            name = cls.DESCRIPTOR.full_name
-            if name not in ids:
-                ids[name] = w.register_schema(name, "protobuf", build_file_descriptor_set(cls).SerializeToString())
-            self._channels[topic] = w.register_channel(topic, "protobuf", ids[name])
-        for topic, (name, schema) in JSON_SCHEMAS.items():
-            sid = w.register_schema(name, "jsonschema", json.dumps(schema).encode())
-            self._channels[topic] = w.register_channel(topic, "json", sid)
+        self._channels.update(register_channels(self._writer, proto, JSON_SCHEMAS))
 
     def _json(self, topic: str, t: int, data: dict) -> None:
         self._writer.add_message(self._channels[topic], t, json.dumps(data).encode(), t)
@@ -312,6 +303,26 @@ class Recorder:
         if self.dropped or self.errors:
             log.warning("recording %s: %d of %d ticks dropped, %d write errors", self.path, self.dropped,
                         self.ticks, self.errors)
+
+
+def register_channels(writer: Writer, proto: dict[str, Any], json_schemas: dict[str, tuple[str, dict]]) -> dict[str, int]:
+    """Register one channel per topic: protobuf classes (each schema once) and JSON-schema'd topics; topic -> id.
+
+    Shared by `robot run --record` and `robot overhead --record` so both files read the same way.
+    """
+    from mcap_protobuf.schema import build_file_descriptor_set
+
+    ids: dict[str, int] = {}
+    channels: dict[str, int] = {}
+    for topic, cls in proto.items():
+        name = cls.DESCRIPTOR.full_name
+        if name not in ids:
+            ids[name] = writer.register_schema(name, "protobuf", build_file_descriptor_set(cls).SerializeToString())
+        channels[topic] = writer.register_channel(topic, "protobuf", ids[name])
+    for topic, (name, schema) in json_schemas.items():
+        sid = writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
+        channels[topic] = writer.register_channel(topic, "json", sid)
+    return channels
 
 
 def annotations(percept: Any, stamp: float):
@@ -424,4 +435,4 @@ def close_recorder(rec: Recorder) -> None:
     rec.close()
 
 
-__all__ = ["Recorder", "HeadTap", "open_recorder", "close_recorder", "annotations", "frame_transform", "sim_truth"]
+__all__ = ["Recorder", "HeadTap", "register_channels", "open_recorder", "close_recorder", "annotations", "frame_transform", "sim_truth"]
