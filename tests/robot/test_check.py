@@ -25,7 +25,7 @@ EXPECTED = {
                 r"battery: \d+\.\d V", r"camera: frame 424x240, depth 424x240 \(centre \d+\.\d\d m\)"]),
     "pwm": (["autopilot", "type"],
             [r"ranges \(3\):", r"battery: \d+\.\d V", r"camera: frame 320x240"]),
-    "sim": (["model"], [r"bumpers: 3", r"ranges \(3\):", r"camera: frame 320x240"]),
+    "sim": (["model"], [r"bumpers: 3", r"ranges \(4\):", r"camera: frame 320x240"]),
 }
 
 
