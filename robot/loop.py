@@ -16,6 +16,15 @@ input it was computed from is fresh at the moment it is sent.
   its command would go out does not send it; it sends stop instead. After
   `overrun_limit` overrunning ticks in a row the loop stops the robot for
   good (`SafetyStop`, reason `OVERRUN`).
+- Reported once: the loop is the one place that decides a camera or base has
+  gone stale. The first stale tick stops and raises `SafetyStop` naming the
+  device; later ticks while it stays stale stop and hold quietly (`held`,
+  no second raise), and its coming back is logged once at INFO. (The drivers
+  log their own side of a silent link at INFO, so one pulled cable is one
+  report.) A late tick is logged once per run of late ticks, unless the
+  stall watchdog already reported (and stopped) that stall.
+- The startup grace covers only a base that has not reported yet: once it has,
+  a silence is judged against `base_timeout` from the first tick.
 
 Time: `now` (the tick's time) and `clock` (the robot's clock, read again
 before sending) are the same time line; a bare `Loop` without a clock
@@ -133,6 +142,10 @@ class Loop:
         self._halt_time: float | None = None
         self._halt_seq = -1
         self._halt_gen = 0
+        # inputs reported stale and not yet back, with when they were reported (the one report per outage)
+        self._stale: dict[StopReason, float] = {}
+        self._base_seen = False  # a fresh base report has been seen: the startup grace no longer applies
+        self._late_reported = False  # this run of late ticks has been reported (by the watchdog or a log line)
 
     def time(self) -> float:
         """The robot's time now: the injected clock, or the tick's time plus what the loop itself has used since."""
@@ -154,6 +167,8 @@ class Loop:
             self._halt_time = t_halt if self._halt_time is None else max(self._halt_time, t_halt)
             self._halt_seq = self._last_seq
             self._halt_gen += 1
+        if reason is StopReason.STALL:
+            self._late_reported = True  # the watchdog said it: the late tick that follows need not say it again
         self.stats.stop_codes.append(reason)
         self.stats.stop_reasons.append(f"{reason.label}: {detail}" if detail else reason.label)
         self.stats.stop_times.append(self._now if now is None else now)
@@ -196,6 +211,10 @@ class Loop:
         except BaseException as exc:
             self.emergency_stop(_exception_code(exc), f"{type(exc).__name__}: {exc}")
             raise
+        finally:
+            # every tick that ends is a tick, also one that stopped on a stale input: the stall
+            # watchdog must not take a run of stale-input stops for a stuck loop
+            self.last_tick_wall = self._perf()
         for obs in self.observers:
             try:
                 obs(record)
@@ -215,10 +234,14 @@ class Loop:
         since = now - (self._last_frame_time if self._last_frame_time is not None else self._start)
         allowed = lim.camera_timeout if self._last_frame_time is not None else max(lim.camera_timeout, lim.startup_grace)
         if since > allowed:
+            if StopReason.CAMERA_STALE in self._stale:  # reported when it went stale: stop and hold, quietly
+                return self._hold_stale(now, t0, frame, StopReason.CAMERA_STALE)
+            self._stale[StopReason.CAMERA_STALE] = now
             self.emergency_stop(StopReason.CAMERA_STALE)
             raise SafetyStop(f"{self.camera.name}: no new frame for {since:.2f} s (limit {allowed:.2f} s); "
                              "motors stopped. Check the camera cable and that nothing else uses the camera.",
                              StopReason.CAMERA_STALE)
+        self._back(StopReason.CAMERA_STALE, self.camera.name, "new frames again", now)
         percept = self._last_percept
         if frame is not None and frame.seq != self._last_seq:
             self._last_seq = frame.seq
@@ -244,6 +267,10 @@ class Loop:
         if overrun:
             st.overruns += 1
             st.consecutive_overruns += 1
+            if not self._late_reported:
+                self._late_reported = True
+                log.warning("loop: tick overran: %.2f s for a %.1f ms period; %s", self.time() - now,
+                            lim.period * 1000, "its command was held, stop sent" if held else "late")
             if lim.overrun_limit and st.consecutive_overruns >= lim.overrun_limit:
                 self.emergency_stop(StopReason.OVERRUN)
                 raise SafetyStop(f"loop: {st.consecutive_overruns} ticks in a row took longer than the "
@@ -251,7 +278,32 @@ class Loop:
                                  "camera resolution.", StopReason.OVERRUN)
         else:
             st.consecutive_overruns = 0
+            self._late_reported = False
         return TickRecord(now, self.behaviour.state_name, percept, state, command, compute, overrun, frame, held)
+
+    def _back(self, reason: StopReason, name: str, what: str, now: float) -> None:
+        """An input reported stale is fresh again: say so once (INFO; the latch still needs fresh inputs)."""
+        since = self._stale.pop(reason, None)
+        if since is not None:
+            log.info("%s: %s after %.2f s", name, what, now - since)
+
+    def _stop_all(self) -> None:
+        self.base.stop()
+        if self.pantilt is not None:
+            self.pantilt.stop()
+
+    def _hold_stale(self, now: float, t0: float, frame: Frame | None, reason: StopReason) -> TickRecord:
+        """A tick while an input already reported stale stays stale: stop, decide nothing, raise nothing."""
+        self._stop_all()
+        state = self.base.state()
+        st = self.stats
+        st.ticks += 1
+        st.withheld += 1
+        compute = self._perf() - t0
+        st.compute_total_s += compute
+        st.worst_compute_s = max(st.worst_compute_s, compute)
+        return TickRecord(now, self.behaviour.state_name, self._last_percept, state, STOP, compute, False, frame,
+                          reason)
 
     def _send(self, now: float, frame: Frame | None, state: BaseState,
               command: Command) -> tuple[StopReason | None, bool]:
@@ -263,10 +315,19 @@ class Loop:
         lim = self.limits
         t_send = self.time()
         base_age = t_send - state.timestamp
-        if base_age > max(lim.base_timeout, lim.startup_grace if now - self._start < lim.startup_grace else 0.0):
+        grace = lim.startup_grace if not self._base_seen and now - self._start < lim.startup_grace else 0.0
+        if base_age > max(lim.base_timeout, grace):
+            if StopReason.BASE_STALE in self._stale:  # reported when it went silent: stop and hold, quietly
+                self.stats.withheld += 1
+                self._stop_all()
+                return StopReason.BASE_STALE, t_send - now > lim.period
+            self._stale[StopReason.BASE_STALE] = now
             self.emergency_stop(StopReason.BASE_STALE)
             raise SafetyStop(f"{self.base.name}: no report for {base_age:.2f} s (limit {lim.base_timeout:.2f} s); "
                              "motors stopped. Check the base's cable and power.", StopReason.BASE_STALE)
+        if base_age <= lim.base_timeout:
+            self._base_seen = True
+            self._back(StopReason.BASE_STALE, self.base.name, "reporting again", now)
         gen = self._halt_gen
         held: StopReason | None = None
         if self._release_if_fresh(frame, state):
