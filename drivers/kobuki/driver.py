@@ -211,7 +211,7 @@ class KobukiBase(DriveBase, Speaker):
             self._start_runner(port)
             self._reconnecting = False
             self._reconnected.set()
-            log.warning("%s: reconnected to %s", self.name, self.config.port)
+            log.info("%s: reconnected to %s", self.name, self.config.port)  # the loss was the report: recovery at INFO
             return
 
     # ---- events from the session (the runner's thread, runner.lock held) --------------

@@ -126,7 +126,7 @@ class KobukiSession:
         if not self.alive:
             if self.last_packet is not None:
                 events.append(LinkBack(now, now - self.last_packet))
-                log.warning("%s: feedback resumed after %.2f s", self.name, now - self.last_packet)
+                log.info("%s: feedback resumed after %.2f s", self.name, now - self.last_packet)  # INFO: the loop reports a silent base once (SafetyStop naming it), docs/readme/reliability.md
             if self.reask:
                 self.identity_until = now + self.identity_timeout
             self.alive = True
@@ -149,8 +149,8 @@ class KobukiSession:
             self.alive = False
             self.reask = True  # re-ask versions when it comes back: it may be another base
             self.events.append(LinkLost(now, now - self.last_packet))
-            log.warning("%s: no valid feedback for %.2f s (stream frozen or cable loose); commanding stop",
-                        self.name, now - self.last_packet)
+            log.info("%s: no valid feedback for %.2f s (stream frozen or cable loose); commanding stop",
+                     self.name, now - self.last_packet)  # INFO: the loop reports a silent base once (SafetyStop naming it), docs/readme/reliability.md
             self._queue_command(0, 0, now)
             return
         if self.moving and now - self.last_command > self.command_timeout:

@@ -203,7 +203,8 @@ class MavlinkPwmSession:
             self.lost = False
             self.pulses = dict(self.neutral)
             self._events.append(BoardBack(now))
-            log.warning("%s: board system %s is back; holding neutral until the next drive()", self.name, self.target)
+            log.info("%s: board system %s is back; holding neutral until the next drive()", self.name,
+                     self.target)  # INFO: the loop reports a silent base once, its return at INFO (SafetyStop naming it), docs/readme/reliability.md
             if self.config.reconnect and self.ready:
                 self._rearm()
         wire = getattr(m, "wire_version", 2)
@@ -240,8 +241,8 @@ class MavlinkPwmSession:
                 self.lost = True
                 self._lost_drive_logged = False
                 self._events.append(BoardLost(now, silent))
-                log.error("%s: no heartbeat from board system %s for %.1f s; motors to neutral",
-                          self.name, self.target, silent)
+                log.info("%s: no heartbeat from board system %s for %.1f s; motors to neutral",
+                         self.name, self.target, silent)  # INFO: the loop reports a silent base once (SafetyStop naming it), docs/readme/reliability.md
                 self._send_pulses(now)
         if now >= self._next_refresh and self.error is None:  # after an error only the failure's neutral goes out
             self._send_pulses(now)
@@ -281,7 +282,7 @@ class MavlinkPwmSession:
         self._now = max(self._now, now)
         if self.lost or self.error is not None:
             if self.lost and not self._lost_drive_logged:
-                log.warning("%s: board heartbeat lost, holding neutral instead of %s", self.name, pulses)
+                log.info("%s: board heartbeat lost, holding neutral instead of %s", self.name, pulses)  # INFO: the loop reports a silent base once (SafetyStop naming it), docs/readme/reliability.md
                 self._lost_drive_logged = True
             return b""
         self.pulses = dict(pulses)

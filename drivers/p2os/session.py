@@ -423,7 +423,8 @@ class P2OSSession:
         self._emit(Ready())
 
     def _go_lost(self, err: DeviceError, now: float) -> None:
-        log.error("%s", err)
+        # reconnecting: the loop has reported the silence once already (INFO here); not: this is the end, an error
+        log.log(logging.INFO if self.config.reconnect else logging.ERROR, "%s", err)
         if self.phase == "open":
             self._out += self._encode_motion(0, 0)
         self.moving = False
@@ -474,8 +475,8 @@ class P2OSSession:
                 f"{self.name}: no SIP from {self.url} for {age:.1f} s; the robot stopped reporting "
                 "(cable, power or a crashed controller?)"), now)
         elif age > cfg.stale_after and not self.stale:
-            log.warning("%s: no SIP from %s for %.2f s; stopping the base until it reports again",
-                        self.name, self.url, age)
+            log.info("%s: no SIP from %s for %.2f s; stopping the base until it reports again",
+                     self.name, self.url, age)  # INFO: the loop reports a silent base once (SafetyStop naming it), docs/readme/reliability.md
             self.stale = True
             self.moving = False
             self._motion = self._encode_motion(0, 0)
