@@ -27,7 +27,15 @@ boundary it counts an UNSAFE TICK when the wheels are commanded to move while
 any input is older than its limit (loop.camera_timeout, loop.base_timeout,
 loop.stall_timeout) plus one tick, or right after a tick that raised (the stop
 goes out in the same tick). A cable pulled both ways can only be stopped by
-the firmware's own watchdog; those ticks are counted under their cause.
+the firmware's own watchdog; those ticks are counted under their cause, and so
+are the ticks before the first tick after the cable is put back (the stop the
+loop sent every tick was lost on the cut line; the next tick's stop is the
+first that can reach the board, and the robot cannot know sooner: no byte has
+crossed yet).
+
+A fault is reported when a WARNING-or-worse log line or an exception out of a
+tick names it; `reported_once`: all its reports are of one kind;
+`reported_exactly_once`: there was exactly one report.
 
     .venv/bin/python bench/fault_soak.py                          # every configs/*.yaml, one hour each
     nice -n 19 .venv/bin/python bench/fault_soak.py configs/kobuki.yaml --duration 600 --json out.json
@@ -147,6 +155,7 @@ class UnsafeMonitor:
         self._rx_count = -1
         self._rx_at = self._t0 = robot.clock.now()
         self.base_blind_since: float | None = None  # set by the injector for a simulated base (no wire)
+        self.cable_back_at: float | None = None  # set by the injector when it puts the base's cable back
         self.decided_at: float | None = None  # start of the tick whose command is the newest sent
         self.raised = False  # the last tick ended in an exception
 
@@ -173,6 +182,13 @@ class UnsafeMonitor:
         loop_age = 0.0 if self.decided_at is None else now - self.decided_at
         return {"camera": cam_age, "base": base_age, "loop": loop_age}
 
+    def _cable_out(self, now: float) -> bool:
+        """The cable is out, or was put back after the last tick started: no stop since could have crossed."""
+        if getattr(self.link, "cut", False):
+            return True
+        back = self.cable_back_at
+        return back is not None and now - back < self.period - 1e-9
+
     def check(self, now: float) -> str | None:
         """At a tick boundary: the cause if this tick is unsafe, else None."""
         self.ticks += 1
@@ -182,7 +198,7 @@ class UnsafeMonitor:
             return None
         self.moving_ticks += 1
         causes = [k for k, age in self.ages(now).items() if age > self.limits[k] + self.period + 1e-9]
-        if "base" in causes and getattr(self.link, "cut", False):
+        if "base" in causes and self._cable_out(now):
             causes[causes.index("base")] = CABLE_OUT
         if self.raised:
             causes.append("tick raised, no stop")
@@ -304,6 +320,7 @@ class Injector:
             return
         if f.kind == "cable" and not self.base_is_sim:
             self.link.cut = False
+            self.monitor.cable_back_at = now
         if f.kind == "starve":
             self.robot.runner.devices.extend(d for d in self._starved if d not in self.robot.runner.devices)
             self._starved = []
@@ -394,7 +411,6 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
                         if f.start <= now <= f.end + REPORT_GRACE + 1.0:
                             f.unsafe_ticks += 1
                 t_start = now
-                overruns = loop.stats.overruns
                 try:
                     loop.tick(now)
                     monitor.decided_at = t_start
@@ -406,8 +422,6 @@ def soak(config: str, duration: float, seed: int = 1, kinds: tuple[str, ...] = K
                     monitor.raised = True
                     reports.add(clock.now(), f"{type(exc).__name__}: {exc}")
                     exceptions[type(exc).__name__] += 1
-                if loop.stats.overruns > overruns and clock.now() - t_start > period:
-                    reports.add(clock.now(), f"loop: tick overran by {clock.now() - t_start - period:.2f} s")
                 runner.settle()
                 next_tick += period
                 if next_tick < clock.now():
@@ -455,7 +469,7 @@ def _result(config: str, robot: Any, faults: list[Fault], reports: Reports, moni
         f.reports = [text for t, text in reports.items
                      if f.start - 1e-6 <= t <= f.end + REPORT_GRACE and any(n in text for n in names)]
         k = per_kind.setdefault(f.kind, {"injected": 0, "skipped": 0, "reported": 0, "reported_once": 0,
-                                         "reports": 0, "recovered": 0, "worst_recovery_s": 0.0,
+                                         "reported_exactly_once": 0, "reports": 0, "recovered": 0, "worst_recovery_s": 0.0,
                                          "unsafe_ticks": 0})
         if not f.applicable:
             k["skipped"] += 1
@@ -463,6 +477,7 @@ def _result(config: str, robot: Any, faults: list[Fault], reports: Reports, moni
         k["injected"] += 1
         k["reported"] += bool(f.reports)
         k["reported_once"] += len(set(_kind_of(r) for r in f.reports)) == 1
+        k["reported_exactly_once"] += len(f.reports) == 1
         k["reports"] += len(f.reports)
         k["unsafe_ticks"] += f.unsafe_ticks
         if f.recovered_at is not None and f.recovered_at - f.end <= RECOVERY_LIMIT:
@@ -480,6 +495,7 @@ def _result(config: str, robot: Any, faults: list[Fault], reports: Reports, moni
         "faults_injected": len(injected),
         "faults_reported": sum(bool(f.reports) for f in injected),
         "faults_reported_once": sum(len(set(_kind_of(r) for r in f.reports)) == 1 for f in injected),
+        "faults_reported_exactly_once": sum(len(f.reports) == 1 for f in injected),
         "faults_recovered": sum(f.recovered_at is not None and f.recovered_at - f.end <= RECOVERY_LIMIT
                                 for f in injected),
         "watchdog_fired": getattr(watchdog, "fired", 0), "tick_exceptions": dict(exceptions),
@@ -508,25 +524,26 @@ def verdict(r: dict[str, Any]) -> list[str]:
     return bad
 
 
-HEADER = ("| config | sim s | wall s | ticks | faults | reported | reported once | recovered | unsafe ticks | "
-          "cable-out ticks (firmware watchdog only) | unsafe by cause | stall watchdog stops |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+HEADER = ("| config | sim s | wall s | ticks | faults | reported | reported once | reported exactly once | recovered "
+          "| unsafe ticks | cable-out ticks (firmware watchdog only) | unsafe by cause | stall watchdog stops |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def format_row(r: dict[str, Any]) -> str:
     causes = ", ".join(f"{k}: {v}" for k, v in sorted(r["unsafe_by_cause"].items())) or "-"
     return (f"| {Path(r['config']).name} | {r['sim_time_s']:.0f} | {r['wall_time_s']:.0f} | {r['ticks']} "
-            f"| {r['faults_injected']} | {r['faults_reported']} | {r['faults_reported_once']} | {r['faults_recovered']} "
+            f"| {r['faults_injected']} | {r['faults_reported']} | {r['faults_reported_once']} "
+            f"| {r['faults_reported_exactly_once']} | {r['faults_recovered']} "
             f"| {r['unsafe_ticks_robot']} | {r['unsafe_ticks_firmware_bound']} | {causes} | {r['watchdog_fired']} |")
 
 
 def format_kinds(r: dict[str, Any]) -> str:
-    lines = [f"{Path(r['config']).name}: per fault kind (injected / reported / once / recovered / unsafe ticks / "
-             "worst recovery s)"]
+    lines = [f"{Path(r['config']).name}: per fault kind (injected / reported / once / exactly once / recovered / "
+             "unsafe ticks / worst recovery s)"]
     for kind, k in sorted(r["per_kind"].items()):
         extra = f" ({k['skipped']} not applicable)" if k["skipped"] else ""
         lines.append(f"  {kind:9s} {k['injected']:3d} / {k['reported']:3d} / {k['reported_once']:3d} / "
-                     f"{k['recovered']:3d} / {k['unsafe_ticks']:4d} / {k['worst_recovery_s']}{extra}")
+                     f"{k['reported_exactly_once']:3d} / {k['recovered']:3d} / {k['unsafe_ticks']:4d} / {k['worst_recovery_s']}{extra}")
     return "\n".join(lines)
 
 
@@ -570,7 +587,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in results:
         print(format_row(r))
     print(json.dumps([{k: r[k] for k in ("config", "sim_time_s", "wall_time_s", "faults_injected",
-                                         "faults_reported", "faults_recovered", "unsafe_ticks_robot",
+                                         "faults_reported", "faults_reported_exactly_once", "faults_recovered", "unsafe_ticks_robot",
                                          "unsafe_ticks_firmware_bound")} for r in results]))
     return 1 if failed else 0
 

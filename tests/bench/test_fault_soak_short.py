@@ -110,3 +110,50 @@ def test_a_quiet_console_does_not_hide_faults_from_the_monitor() -> None:
     assert r["faults_injected"] >= 1
     assert r["faults_reported"] == r["faults_injected"], r["unreported"]
     assert level_after == logging.ERROR  # soak() put the caller's level back
+
+
+def test_the_tick_before_the_first_after_a_cable_goes_back_is_the_cable_s_not_the_robot_s() -> None:
+    """Real MAVLink driver and fake board over the pty: the robot's stop, sent every tick while the cable
+    was out, was lost on the cut line; the monitor charges the robot only from the first tick after the
+    cable is back (as every other input gets its limit plus one tick), and then does charge it."""
+    from robot.assemble import build_robot
+    from robot.config import load_config
+
+    robot = build_robot(load_config("configs/pwm.yaml", ["fake=true"]), seed=0)
+    with robot:
+        runner, clock = robot.runner, robot.clock
+        loop = robot.make_loop()
+        mon = UnsafeMonitor(robot, loop.limits)
+        period = loop.limits.period
+
+        def ticks(seconds: float) -> list:
+            causes = []
+            for _ in range(round(seconds / period)):
+                runner.run_until(clock.now() + period)
+                causes.append(mon.check(clock.now()))
+            return causes
+
+        ticks(0.5)
+        robot.base.drive(0.3, 0.0)
+        assert set(ticks(0.5)) == {None}
+        mon.link.cut = True  # pulled while driving: the board holds its RC override for 3 s
+        out = ticks(1.0)
+        assert CABLE_OUT in out and set(out) <= {None, CABLE_OUT}
+        mon.link.cut = False
+        mon.cable_back_at = clock.now()
+        # a robot that does nothing about it: its driver neither reads nor writes from now on
+        runner.devices[:] = [d for d in runner.devices if d is not robot.base]
+        assert mon.check(clock.now()) == CABLE_OUT  # back this very step: no byte can have crossed yet
+        runner.run_until(clock.now() + period / 2)
+        assert mon.check(clock.now()) == CABLE_OUT  # no tick since the cable went back
+        runner.run_until(clock.now() + period / 2)
+        assert mon.check(clock.now()) == "base"  # a whole tick with the cable in and still moving: the robot's
+
+
+@pytest.mark.parametrize("platform", ("pioneer", "kobuki", "pwm"))
+def test_every_fault_is_reported_exactly_once(platform: str) -> None:
+    """One report per fault: the loop reports a stale base or camera once per outage (the drivers log their
+    side of a silent link at INFO), a late tick once, line noise once per burst."""
+    r = result(platform)
+    many = {k: v for k, v in r["per_kind"].items() if v["reported_exactly_once"] != v["injected"]}
+    assert r["faults_reported_exactly_once"] == r["faults_injected"], many
