@@ -127,6 +127,9 @@ def test_frozen_stream_stops_the_motors_and_recovers(caplog):
         assert base_controls(rig.fake)[-1].fields == {"speed": 300, "radius": 0}
         asks = [r.t for r in rig.fake.received if r.name == "request_extra"]
         assert asks[-1] > t_freeze + 0.8  # identity asked again once the stream came back
+        # the loop reports a silent base once (SafetyStop); the session's side of it is INFO, loss and return
+        said = [r for r in caplog.records if "feedback" in r.getMessage()]
+        assert len(said) == 2 and all(r.levelno == logging.INFO for r in said)
 
 
 def test_firmware_with_another_major_version_is_refused():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import dataclasses
 
 import pytest
@@ -98,7 +99,8 @@ def test_keep_alive_heartbeat_and_pulse_refresh():
     assert b.board.outputs[0] == b.board.outputs[2] > 1500
 
 
-def test_lost_heartbeat_goes_neutral_holds_it_and_rearms_when_back():
+def test_lost_heartbeat_goes_neutral_holds_it_and_rearms_when_back(caplog):
+    caplog.set_level(logging.INFO, logger="drivers.mavlink_pwm")
     b = Bench(heartbeat_timeout=1.0)
     b.s.start(0.0)
     b.run(5.0, until=lambda: b.s.ready)
@@ -119,6 +121,9 @@ def test_lost_heartbeat_goes_neutral_holds_it_and_rearms_when_back():
     assert all(f["chan3_raw"] == 1500 for _, f in b.received("RC_CHANNELS_OVERRIDE", t_quiet + 1.0))
     assert b.board.armed  # armed again by the session
     assert b.s.set_pulses({3: 1800, 1: 1500}, b.now) != b""
+    # the loop reports a silent base once (SafetyStop); the session's side of it is INFO, loss and return
+    said = [r for r in caplog.records if "heartbeat" in r.getMessage() or "is back" in r.getMessage()]
+    assert len(said) >= 3 and all(r.levelno == logging.INFO for r in said)
 
 
 def test_refused_servo_at_run_time_is_a_recorded_error_and_refreshing_stops():

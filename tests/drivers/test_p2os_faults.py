@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import random
 import time
 
@@ -106,7 +107,8 @@ def test_frozen_stream_stops_motors_then_raises() -> None:
         assert rig.clock.now() - frozen_at < 2.0 + 0.2
 
 
-def test_frozen_stream_with_reconnect_recovers() -> None:
+def test_frozen_stream_with_reconnect_recovers(caplog) -> None:
+    caplog.set_level(logging.INFO, logger="drivers.p2os")
     with Rig(lost_after=1.0, reconnect=True, reconnect_backoff=0.5, sync_timeout=0.3) as rig:
         rig.driver.open()
         rig.run(0.5)
@@ -120,6 +122,9 @@ def test_frozen_stream_with_reconnect_recovers() -> None:
         rig.run(0.5, each=lambda: rig.driver.drive(0.2, 0.0))
         assert rig.driver.state().timestamp > t and rig.core.motors_enabled
         assert rig.core.commands("CLOSE")  # it closed the stale session before re-syncing
+        # reconnecting: the loop reports a silent base once (SafetyStop); the session's side of it is INFO
+        said = [r for r in caplog.records if "no SIP" in r.getMessage()]
+        assert len(said) == 2 and all(r.levelno == logging.INFO for r in said)
 
 
 def test_robot_left_open_by_a_crashed_client() -> None:
