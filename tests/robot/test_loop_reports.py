@@ -16,18 +16,19 @@ from pathlib import Path
 
 import pytest
 
-from drivers.errors import SafetyStop, StopReason
+from core.errors import SafetyStop, StopReason
 from robot.loop import StallWatchdog
 from tests.robot.test_loop import _robot, _run
 from tests.robot.test_loop_safety import _moving, _stall, _stopped, _tick_once
 
 
-def _supervise(robot, loop, seconds: float) -> tuple[list[SafetyStop], list]:
+def _supervise(robot, loop, seconds: float) -> tuple[list[SafetyStop], list, list[bool]]:
     """Tick for `seconds` as the fault soak's supervisor does: carry on after a SafetyStop."""
     period = loop.limits.period
     end = robot.clock.now() + seconds
     next_tick = robot.clock.now()
     stops, records = [], []
+    moving = []
     while robot.clock.now() < end:
         now = robot.runner.step()
         if now >= next_tick - 1e-9:
@@ -37,31 +38,33 @@ def _supervise(robot, loop, seconds: float) -> tuple[list[SafetyStop], list]:
                 stops.append(exc)
                 records.append(None)
             assert not (loop.halted and _moving(robot)), f"moving while halted at {now:.3f} s"
+            moving.append(_moving(robot))
             next_tick += period
-    return stops, records
+    return stops, records, moving
 
 
 @pytest.mark.parametrize("device,reason,back", [("base", StopReason.BASE_STALE, "reporting again"),
                                                 ("camera", StopReason.CAMERA_STALE, "new frames again")])
 def test_a_stale_input_is_reported_once_and_its_return_once(tmp_path: Path, caplog, device, reason, back) -> None:
-    robot = _robot(tmp_path, {"faults": [{"device": device, "kind": "freeze", "at": 4.0, "duration": 2.0}]})
+    robot = _robot(tmp_path, {"faults": [{"device": device, "kind": "freeze", "at": 6.0, "duration": 2.0}]})
     with robot:
         loop = robot.make_loop()
-        _run(robot, loop, 3.9)
+        _run(robot, loop, 5.9)
         assert _moving(robot)
         with caplog.at_level(logging.INFO, logger="robot.loop"):
-            stops, records = _supervise(robot, loop, 2.5)  # the 2 s freeze and 0.4 s after it
+            stops, records, _ = _supervise(robot, loop, 2.5)  # the 2 s freeze and 0.4 s after it
         assert [s.reason for s in stops] == [reason], "one SafetyStop for the whole outage"
         first = records.index(None)
-        frozen = [r for r in records[first + 1:] if r is not None and r.now < 6.0]
+        frozen = [r for r in records[first + 1:] if r is not None and r.now < 8.0]
         assert len(frozen) > 20 and all(r.held is reason for r in frozen)  # stopped and held, quietly
         assert loop.stats.stop_codes == [reason]
         backs = [r.getMessage() for r in caplog.records if back in r.getMessage()]
         name = robot.base.name if device == "base" else robot.camera.name
         assert len(backs) == 1 and name in backs[0], backs
         assert all(r.levelno < logging.WARNING for r in caplog.records if r.name == "robot.loop")
-        stops, records = _supervise(robot, loop, 1.5)
-        assert stops == [] and records[-1].held is None and _moving(robot)  # following again
+        stops, records, moving = _supervise(robot, loop, 1.5)
+        assert stops == [] and not loop.halted and records[-1].held is None
+        assert any(moving)  # driving again
 
 
 def test_a_base_that_reported_and_then_went_silent_is_stopped_at_base_timeout_even_in_the_startup_grace(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from drivers.errors import SafetyStop
+from core.errors import SafetyStop
 from robot.assemble import build_robot
 from robot.config import load_config
 
