@@ -25,6 +25,20 @@ def _cmd(role: str, config: str, extra: list[str], overrides: list[str], log_lev
     return cmd + extra
 
 
+def make_site_certs(config: str, overrides: list[str], directory: str, hosts: list[str]) -> int:
+    """`robot network CONFIG --make-certs DIR`: a CA and the certificates the shipped ACL names, for this site."""
+    from network.certs import DEFAULT_HOSTS, make_certs
+    cfg = load_network_config(config, overrides)
+    from fakes.building.spec import load_building
+    spec = load_building(Path.cwd() / cfg.world)
+    cams = [c.name for c in cfg.cameras] if cfg.cameras else [c.name for c in spec.cameras]
+    names = [f"camera-{n}" for n in cams] + [f"robot-{r.name}" for r in spec.robots] + ["operator"]
+    made = make_certs(directory, names, hosts or DEFAULT_HOSTS)
+    for n, (cert, key) in made.items():
+        print(f"{n}: {cert} {key}")
+    return 0
+
+
 def launch(config: str, overrides: list[str], camera: str | None = None, duration: float = 60.0,
            requests: list[str] = (), summary: str | None = None, view: str | None = None,
            log_level: str = "WARNING") -> int:

@@ -259,6 +259,12 @@ def _network_args(nw: argparse.ArgumentParser) -> None:
     nw.add_argument("--summary-json", default=None, metavar="FILE", help="write what every agent learnt here")
     nw.add_argument("--view", default=None, metavar="FILE.png",
                     help="draw the learnt neighbourhood graph and the routes over the floor plan into a PNG")
+    nw.add_argument("--make-certs", default=None, metavar="DIR",
+                    help="write a new CA and a certificate per camera agent (camera-NAME), robot (robot-NAME) and "
+                         "the operator into DIR for zenoh-secure.json5, then exit (docs/readme/network.md)")
+    nw.add_argument("--cert-host", action="append", default=[], metavar="HOST",
+                    help="with --make-certs: a host name or IP the agents are reached at (repeatable; "
+                         "default localhost and 127.0.0.1)")
     _common(nw)
 
 
@@ -382,6 +388,9 @@ def _dispatch(args: argparse.Namespace) -> int:
                       record_format=args.record_format)
         return code
     if args.command == "network":
+        if args.make_certs:
+            from network.launch import make_site_certs
+            return make_site_certs(args.config, args.overrides, args.make_certs, args.cert_host)
         from network.launch import launch
         return launch(args.config, args.overrides, args.camera, args.duration or 60.0, args.request,
                       args.summary_json, args.view, args.log_level)
