@@ -73,11 +73,15 @@ def _run(listener: dict, others: list[dict]) -> tuple[dict, list[dict]]:
 
 
 def test_two_camera_agents_exchange_a_sighting_over_mutual_tls(certs):
+    from network.messages import Sighting, decode, encode
+    key = b"site-key"
+    seen = Sighting("B", 12.5, "r1", 320.0, 240.0, (3, 2), 1.25, True)
     ep = f"tls/127.0.0.1:{_free_port()}"
-    a, [b] = _run(_secure(certs, "camera-A", listen=[ep], puts=["building/net/sighting/A"]),
-                  [_secure(certs, "camera-B", connect=[ep], puts=["building/net/sighting/B"])])
+    talker = _secure(certs, "camera-B", connect=[ep], puts=["building/net/sighting/B"])
+    talker["payloads"] = {"building/net/sighting/B": encode(seen, key).hex()}
+    a, [b] = _run(_secure(certs, "camera-A", listen=[ep], puts=["building/net/sighting/A"]), [talker])
     assert a["peers"] == 1 and b["peers"] == 1
-    assert "building/net/sighting/B" in a["heard"]
+    assert decode(bytes.fromhex(a["payloads"]["building/net/sighting/B"]), key) == seen
     assert "building/net/sighting/A" in b["heard"]
 
 
