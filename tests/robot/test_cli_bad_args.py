@@ -33,6 +33,8 @@ COMMANDS = {
     "snapshot": ["snapshot", "{file}", "--out", "{tmp}/x.png"],
     "plot": ["plot", "{file}", "--out", "{tmp}/x.png"],
     "teleop": ["teleop", "{file}", "--duration", "0.1"],
+    "overhead": ["overhead", "{file}", "--duration", "0.1"],
+    "network": ["network", "{file}", "--duration", "0.1"],
 }
 
 # (argv, words the one message must contain): bad numbers, unwritable outputs, bad devices
@@ -106,7 +108,8 @@ def test_every_subcommand_survives_a_generated_bad_file(command: str, content: b
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(command=st.sampled_from(["run", "teleop", "snapshot", "scenarios", "track", "drive", "fake p2os"]),
+@given(command=st.sampled_from(["run", "teleop", "snapshot", "scenarios", "track", "drive", "fake p2os",
+                                "overhead", "network"]),
        option=st.sampled_from(["--duration", "--seed", "--timeout", "--jobs", "--hfov", "--speed", "--tcp"]),
        value=st.one_of(st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e400", "99999", "", "x", "0x10"]),
                        st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers().map(str)))
@@ -117,7 +120,7 @@ def test_generated_numbers_are_refused_or_accepted_but_never_crash(command: str,
         # a port in range is a good argument: the fake would serve on it until killed
         assume(not (value.strip().lstrip("+-").isdigit() and 0 <= int(value) <= 65535))
     argv = command.split() + [option, value]
-    if command in ("run", "teleop", "snapshot", "scenarios", "drive"):
+    if command in ("run", "teleop", "snapshot", "scenarios", "drive", "overhead", "network"):
         argv += ["/no/such/config.yaml"]  # stop right after parsing: the config is not found
     if command == "track":
         argv += ["/no/such/video.mp4"]
