@@ -28,7 +28,7 @@ import numpy as np
 
 from core.errors import ConfigError
 from robot.overhead_record import car_outline
-from robot.view.server import LOOPBACK, STATIC, _dumps, parse_address
+from robot.view.server import LOOPBACK, STATIC, _dumps, parse_address, serve_app
 from vision.overhead.report import CarReport
 
 
@@ -104,28 +104,10 @@ class OverheadView:
     def _serve(self, ready: threading.Event) -> None:
         from aiohttp import web
 
-        aloop = asyncio.new_event_loop()
-        self._aloop = aloop
-        asyncio.set_event_loop(aloop)
-        try:
-            app = web.Application(middlewares=[self._auth()])
-            app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
-                            web.get("/frame.jpg", self._frame)])
-            self._runner = web.AppRunner(app, access_log=None)
-            aloop.run_until_complete(self._runner.setup())
-            site = web.TCPSite(self._runner, self.host, self.port)
-            aloop.run_until_complete(site.start())
-            self.port = self._runner.addresses[0][1]
-        except BaseException as exc:
-            self._failed = exc
-            ready.set()
-            return
-        ready.set()
-        try:
-            aloop.run_forever()
-        finally:
-            aloop.run_until_complete(self._runner.cleanup())
-            aloop.close()
+        app = web.Application(middlewares=[self._auth()])
+        app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
+                        web.get("/frame.jpg", self._frame)])
+        serve_app(self, app, ready)
 
     def _auth(self):
         from aiohttp import web

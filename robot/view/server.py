@@ -237,29 +237,11 @@ class View:
     def _serve(self, ready: threading.Event) -> None:
         from aiohttp import web
 
-        aloop = asyncio.new_event_loop()
-        self._aloop = aloop
-        asyncio.set_event_loop(aloop)
-        try:
-            app = web.Application(middlewares=[self._auth])
-            app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
-                            web.get("/frame.jpg", self._frame), web.post("/api/stop", self._stop), web.post("/api/drive", self._drive),
-                            web.post("/api/colour", self._colour), web.post("/api/colour/save", self._save)])
-            self._runner = web.AppRunner(app, access_log=None)
-            aloop.run_until_complete(self._runner.setup())
-            site = web.TCPSite(self._runner, self.host, self.port)
-            aloop.run_until_complete(site.start())
-            self.port = self._runner.addresses[0][1]
-        except BaseException as exc:
-            self._failed = exc
-            ready.set()
-            return
-        ready.set()
-        try:
-            aloop.run_forever()
-        finally:
-            aloop.run_until_complete(self._runner.cleanup())
-            aloop.close()
+        app = web.Application(middlewares=[self._auth])
+        app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
+                        web.get("/frame.jpg", self._frame), web.post("/api/stop", self._stop), web.post("/api/drive", self._drive),
+                        web.post("/api/colour", self._colour), web.post("/api/colour/save", self._save)])
+        serve_app(self, app, ready)
 
     def _ok(self, request) -> bool:
         if self.token is None:
@@ -399,3 +381,34 @@ def open_view(spec: str, robot: Any, loop: Any) -> View:
 
 
 __all__ = ["View", "open_view", "parse_address", "draw"]
+
+
+def serve_app(owner: Any, app: Any, ready: threading.Event) -> None:
+    """Run an aiohttp `app` on `owner.host`/`owner.port` in this thread until its loop is stopped.
+
+    Why one function: both live pages (the robot's and the overhead tracker's)
+    serve from a thread of their own with the same start/fail/cleanup rules;
+    `owner` gets `_aloop`, `_runner`, the bound `port`, or `_failed`, and
+    `ready` is set either way so the starter never waits forever.
+    """
+    from aiohttp import web
+
+    aloop = asyncio.new_event_loop()
+    owner._aloop = aloop
+    asyncio.set_event_loop(aloop)
+    try:
+        owner._runner = web.AppRunner(app, access_log=None)
+        aloop.run_until_complete(owner._runner.setup())
+        site = web.TCPSite(owner._runner, owner.host, owner.port)
+        aloop.run_until_complete(site.start())
+        owner.port = owner._runner.addresses[0][1]
+    except BaseException as exc:
+        owner._failed = exc
+        ready.set()
+        return
+    ready.set()
+    try:
+        aloop.run_forever()
+    finally:
+        aloop.run_until_complete(owner._runner.cleanup())
+        aloop.close()
