@@ -195,7 +195,8 @@ class BoardMixer:
         for i, (want, rc) in enumerate(zip(wants, rcs)):
             owed = (targets[i] - rc.value(out[i])) if want != 0 else 0.0
             step = rc.high / (rc.max - rc.trim - rc.dead_zone) + 1.0  # about one pulse's worth, and a bit
-            self._carry[i] = max(-step, min(step, owed))  # what the board cannot give at all is not owed
+            # what the board cannot give at all is not owed; a non-finite remainder owes nothing (min/max pass NaN)
+            self._carry[i] = max(-step, min(step, owed)) if math.isfinite(owed) else 0.0
         return out[0], out[1]
 
     def _over(self, pulses: list[int]) -> bool:
