@@ -22,7 +22,13 @@ input it was computed from is fresh at the moment it is sent.
   no second raise), and its coming back is logged once at INFO. (The drivers
   log their own side of a silent link at INFO, so one pulled cable is one
   report.) A late tick is logged once per run of late ticks, unless the
-  stall watchdog already reported (and stopped) that stall.
+  stall watchdog already reported (and stopped) that stall. A device that
+  fails (`DeviceError`) is the same: the first failing tick stops and
+  re-raises; later ticks that fail with the same error (class and text
+  without its numbers) before any tick has run through again stop, latch
+  halted and hold quietly (`held`, reason EXCEPTION), and the first tick
+  that runs through again is logged once at INFO. A different error, or the
+  same one after a tick ran through, is a new fault and is raised.
 - The startup grace covers only a base that has not reported yet: once it has,
   a silence is judged against `base_timeout` from the first tick.
 
@@ -44,7 +50,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 from behaviours.types import Behaviour, Command, STOP
-from core.errors import SafetyStop, StopReason
+from core.errors import DeviceError, SafetyStop, StopReason
 from drivers.interfaces import DriveBase, FrameSource, PanTilt, Speaker
 from core.types import BaseState, Frame
 from vision.types import Percept
@@ -103,6 +109,11 @@ class LoopStats:
     withheld: int = 0  # ticks whose command was not sent (halted, or inputs older than a period)
 
 
+def _error_kind(exc: BaseException) -> tuple[type, str]:
+    """What makes two device errors the same fault: the class and the text without its numbers."""
+    return type(exc), "".join(c for c in str(exc) if not (c.isdigit() or c == "."))
+
+
 def _exception_code(exc: BaseException) -> StopReason:
     if isinstance(exc, NonFiniteCommand):
         return StopReason.NON_FINITE
@@ -146,6 +157,9 @@ class Loop:
         self._stale: dict[StopReason, float] = {}
         self._base_seen = False  # a fresh base report has been seen: the startup grace no longer applies
         self._late_reported = False  # this run of late ticks has been reported (by the watchdog or a log line)
+        # the device error that halted the loop and is still failing, with when it was reported (one report)
+        self._failing: tuple[tuple[type, str], float] | None = None
+        self._last_state: BaseState | None = None  # the newest base report a tick read, for held records
 
     def time(self) -> float:
         """The robot's time now: the injected clock, or the tick's time plus what the loop itself has used since."""
@@ -162,11 +176,7 @@ class Loop:
         """Latch halted, then stop the base (and head) before anything else; never raises. Safe from any thread."""
         if isinstance(reason, str):  # a caller's own words: kept as the text, coded OTHER
             reason, detail = StopReason.OTHER, detail or reason
-        t_halt = self.time()
-        with self._latch:
-            self._halt_time = t_halt if self._halt_time is None else max(self._halt_time, t_halt)
-            self._halt_seq = self._last_seq
-            self._halt_gen += 1
+        self._set_latch()
         if reason is StopReason.STALL:
             self._late_reported = True  # the watchdog said it: the late tick that follows need not say it again
         self.stats.stop_codes.append(reason)
@@ -179,6 +189,13 @@ class Loop:
                 dev.stop()
             except Exception as exc:  # the device may be the thing that died
                 log.error("%s: stop failed during emergency stop (%s)", dev.name, exc)
+
+    def _set_latch(self) -> None:
+        t_halt = self.time()
+        with self._latch:
+            self._halt_time = t_halt if self._halt_time is None else max(self._halt_time, t_halt)
+            self._halt_seq = self._last_seq
+            self._halt_gen += 1
 
     def _release_if_fresh(self, frame: Frame | None, state: BaseState) -> bool:
         """Clear the latch when both a new frame and a base report are newer than the stop; True while still halted."""
@@ -204,10 +221,19 @@ class Loop:
         self._now = now
         if self._start is None:
             self._start = now
+        failing = False
         try:
             record = self._tick(now, t0)
         except SafetyStop:
             raise  # already stopped, with its own reason
+        except DeviceError as exc:
+            if self._failing is not None and self._failing[0] == _error_kind(exc):
+                record = self._hold_failing(now, t0, exc)  # reported when it started: stop and hold, quietly
+                failing = True
+            else:
+                self._failing = (_error_kind(exc), now)
+                self.emergency_stop(StopReason.EXCEPTION, f"{type(exc).__name__}: {exc}")
+                raise
         except BaseException as exc:
             self.emergency_stop(_exception_code(exc), f"{type(exc).__name__}: {exc}")
             raise
@@ -215,6 +241,10 @@ class Loop:
             # every tick that ends is a tick, also one that stopped on a stale input: the stall
             # watchdog must not take a run of stale-input stops for a stuck loop
             self.last_tick_wall = self._perf()
+        if not failing and self._failing is not None:
+            log.info("loop: a tick ran through again %.2f s after %s", now - self._failing[1],
+                     self._failing[0][0].__name__)
+            self._failing = None
         for obs in self.observers:
             try:
                 obs(record)
@@ -252,6 +282,7 @@ class Loop:
             self._last_percept = percept
             self.stats.frames_processed += 1
         state = self.base.state()  # after perception: the newest report, not one from before a slow frame
+        self._last_state = state
         head = self.pantilt.position() if self.pantilt is not None else None
         command = self.behaviour.step(percept, state, now, head)
         if not (math.isfinite(command.v) and math.isfinite(command.w)):
@@ -304,6 +335,26 @@ class Loop:
         st.worst_compute_s = max(st.worst_compute_s, compute)
         return TickRecord(now, self.behaviour.state_name, self._last_percept, state, STOP, compute, False, frame,
                           reason)
+
+    def _hold_failing(self, now: float, t0: float, exc: DeviceError) -> TickRecord:
+        """A tick that failed as the one that halted the loop: stop again, report nothing new."""
+        log.debug("loop: still failing: %s", exc)
+        self._set_latch()  # as after the first report: only fresh inputs after it may move the robot again
+        for dev in (self.base, self.pantilt):
+            if dev is not None:
+                try:
+                    dev.stop()
+                except Exception as stop_exc:  # the failing device may be this one
+                    log.debug("%s: stop failed while held (%s)", dev.name, stop_exc)
+        st = self.stats
+        st.ticks += 1
+        st.withheld += 1
+        compute = self._perf() - t0
+        st.compute_total_s += compute
+        st.worst_compute_s = max(st.worst_compute_s, compute)
+        state = self._last_state if self._last_state is not None else BaseState(timestamp=self._start or now)
+        return TickRecord(now, self.behaviour.state_name, self._last_percept, state, STOP, compute, False, None,
+                          StopReason.EXCEPTION)
 
     def _send(self, now: float, frame: Frame | None, state: BaseState,
               command: Command) -> tuple[StopReason | None, bool]:
