@@ -115,7 +115,10 @@ class LoopCost:
     following_share: float = 0.0
 
 
-def measure(config: str, duration: float = 60.0, skip: float = 2.0, seed: int | None = None,
+SKIP_S = 2.0  # simulated s at the start (handshakes, first acquisition) left out of the samples
+
+
+def measure(config: str, duration: float = 60.0, skip: float = SKIP_S, seed: int | None = None,
             profiler: cProfile.Profile | None = None) -> LoopCost:
     """Run `config` (fake devices) for `duration` simulated s, the way robot.run does, timing every tick.
 
@@ -271,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=None)
     ap.add_argument("--profile", action="store_true", help="cProfile the ticks only; print the top functions")
     args = ap.parse_args(argv)
+    if not args.duration > SKIP_S:
+        ap.error(f"--duration must be more than the {SKIP_S:.0f} s start-up that is not sampled, got {args.duration:g}")
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     configs = args.configs or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "configs").glob("*.yaml"))
     print(f"loop cost, {machine()}, {args.duration:.0f} s simulated per config\n")

@@ -156,3 +156,15 @@ def test_render_bench_times_every_size_moving_and_still() -> None:
     figures = measure(frames=1)
     assert set(figures) == {f"{w}x{h}_{k}" for w, h in SIZES for k in ("moving", "still")}
     assert all(ms > 0 for ms in figures.values())
+
+
+def test_bench_loop_refuses_a_duration_with_nothing_to_sample(capsys):
+    """--duration 2 used to end in an IndexError from an empty percentile; now a usage error says why."""
+    import pytest
+
+    from bench.bench_loop import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["configs/sim.yaml", "--duration", "2"])
+    assert exc.value.code == 2
+    assert "--duration must be more than the 2 s start-up" in capsys.readouterr().err
