@@ -361,8 +361,16 @@ class TargetModel:
         return (psr / max(ref * self.cfg.psr_fall, 1e-6),
                 colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
 
-    def _note_confident(self, psr: float, colour: float) -> None:
-        r = self.cfg.confidence_rate
+    def _note_confident(self, psr: float, colour: float, weight: float = 1.0) -> None:
+        """The usual levels follow a confident frame, weighted by its confidence (0..1).
+
+        Weighted, because a target sliding behind an occluder scores a little
+        lower each frame, always above `lost`: levels that followed those
+        frames at the full rate sank to the occluder's own scores, so its edge
+        went on counting as the target, never lost (the rendered "occlusion"
+        sequence: 0 of 13 hidden frames below `lost`; weighted: 13 of 13).
+        """
+        r = self.cfg.confidence_rate * min(1.0, max(0.0, weight))
         if math.isfinite(psr):
             self._psr_avg = psr if self._psr_avg is None else (1.0 - r) * self._psr_avg + r * psr
         self._colour_avg = colour if self._colour_avg is None else (1.0 - r) * self._colour_avg + r * colour
@@ -382,7 +390,7 @@ class TargetModel:
         ratios = self._ratios(f.psr, f.colour)  # against the levels before this frame counts
         self.centre = self._clamp(f.centre)
         if f.confidence >= self.cfg.lost:
-            self._note_confident(f.psr, f.colour)
+            self._note_confident(f.psr, f.colour, f.confidence)
             shift = self._rescale(image)
             self._unlearnt += 1
             # Sparse updates (as ECO, Danelljan et al. CVPR 2017): the filters and histograms learn every

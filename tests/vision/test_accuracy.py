@@ -12,7 +12,8 @@ import pytest
 
 from bench.sequences import NEAR_ORANGE, Ball, Occluder, Scene
 from tests.vision.conftest import config
-from vision.config import AttentionConfig
+from vision.config import AttentionConfig, PerceptionConfig
+from vision.types import Rect
 from vision.pipeline import Pipeline
 
 TRACKERS = ["predictive", "kalman", "mosse"]
@@ -90,3 +91,35 @@ def test_identity_kept_past_a_same_colour_distractor_crossing(tracker):
     for _, per, truth in results[60:]:  # well after the crossing (frames 38-52)
         tgt = next(t for t in truth if t.name == "target")
         assert math.dist(per.followed.centroid, tgt.centre) < 2.0
+
+
+@pytest.mark.parametrize("width_m", [0.35, 0.5])
+def test_model_reports_lost_while_the_ball_is_wholly_behind_a_bar_and_relocks_when_it_is_out(width_m):
+    """`robot track --init` (the appearance model alone, no colour class): while the ball is wholly
+    hidden the followed row's confidence is below `perception.model.lost` (issue 11 item 4: below it
+    the target is lost); once the ball is out again the model finds it and is right. The bar's edge,
+    left behind as the ball slides under it, must not become the target."""
+    speed = 0.4  # m/s at 2.5 m
+    sc = Scene(320, 240, balls=[Ball(-0.9, 0.0, 2.5, vx=speed)])
+    bar = int(width_m * sc.fx / 2.5)
+    x0 = int(sc.cx - bar / 2)
+    sc.occluders.append(Occluder((x0, 0, bar, 240), 0.0, 99.0))
+    cfg = PerceptionConfig()
+    img0, truth0, _ = sc.frame(0)
+    (u, v), r = truth0[0].centre, truth0[0].radius
+    p = Pipeline(cfg, sc.intrinsics)
+    p.start(img0, Rect(int(round(u - r)), int(round(v - r)), int(round(2 * r + 1)), int(round(2 * r + 1))), 0.0)
+    hidden, out_again = [], []
+    for i in range(1, 150):
+        img, truth, _ = sc.frame(i)
+        per = p.process(img, i / sc.fps, seq=i)
+        (u, v), r = truth[0].centre, truth[0].radius
+        f = per.followed
+        trusted = f is not None and not f.predicted and f.confidence >= cfg.model.lost
+        if x0 <= u - r and u + r <= x0 + bar:
+            hidden.append(trusted)
+        elif u - r > x0 + bar:  # wholly out on the far side
+            box = Rect(int(round(u - r)), int(round(v - r)), int(round(2 * r + 1)), int(round(2 * r + 1)))
+            out_again.append(trusted and f.box.iou(box) >= 0.5)
+    assert len(hidden) >= 5 and not any(hidden)
+    assert len(out_again) >= 30 and all(out_again[5:])
