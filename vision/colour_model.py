@@ -65,6 +65,7 @@ class ColourModel:
         self.fg: np.ndarray | None = None
         self.bg: np.ndarray | None = None
         self._lut: np.ndarray | None = None
+        self._lut_seen: np.ndarray | None = None
         self._binned: tuple[np.ndarray, np.ndarray] | None = None  # the last patch and its bins
 
     def _bins(self, patch_bgr: np.ndarray) -> np.ndarray:
@@ -99,12 +100,25 @@ class ColourModel:
             self.bg = (1.0 - r) * self.bg + r * bg
         # A colour seen in neither (new light on the target, say) is as likely object as not.
         self._lut = ((self.fg + _PRIOR) / (self.fg + self.bg + 2 * _PRIOR)).astype(np.float32)
+        self._lut_seen = np.where(self.fg > _SEEN, self._lut, np.float32(0.0)).astype(np.float32)
 
     def likelihood(self, patch_bgr: np.ndarray) -> np.ndarray:
         """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""
         if self._lut is None:
             raise RuntimeError("colour model: likelihood asked before anything was learnt")
         return self._lut[self._bins(patch_bgr)]
+
+    def seen_likelihood(self, patch_bgr: np.ndarray, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """P(object | colour) per pixel of `region` (x0, y0, x1, y1; default all) of the patch, 0 for a
+        colour the object has not shown (above `_SEEN` of its histogram): the evidence *for* the target,
+        where `likelihood` gives a colour new to both histograms even odds."""
+        if self._lut_seen is None:
+            raise RuntimeError("colour model: likelihood asked before anything was learnt")
+        idx = self._bins(patch_bgr)
+        if region is not None:
+            x0, y0, x1, y1 = region
+            idx = idx[y0:y1, x0:x1]
+        return self._lut_seen[idx]
 
     def similarity(self, patch_bgr: np.ndarray, mask: np.ndarray) -> float:
         """Bhattacharyya coefficient (0..1) between the object histogram and the pixels under `mask`."""

@@ -318,9 +318,30 @@ class TargetModel:
             dy += self.cfg.colour_centre * my
         step = self.cfg.cell * self.scale / self.k
         new = (centre[0] + dx * step, centre[1] + dy * step)
-        colour = float(col[py, px])
+        colour = self._seen_colour(patch, dx, dy)
         conf = self._confidence(psr, colour)
         return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col, float(merged[py, px]))
+
+    def _seen_colour(self, patch: np.ndarray, dx: float, dy: float) -> float:
+        """The confidence's colour score: the mean object likelihood over the box at offset (dx, dy) cells,
+        a colour the object has never shown counting 0.
+
+        Not the merged response's colour value: there a colour seen in
+        neither histogram is even odds (0.5), which on a cluttered target is
+        above its own usual score, so an occluder of new colours in front of
+        it scored as well as the target did (real sequences with a pasted
+        occluder: 14 of 53 hidden frames below `lost`; with this score 37).
+        """
+        tw, th = self.tsize
+        c = self.cfg.cell
+        ow, oh = self._obj
+        cx, cy = (tw - 1) / 2.0 + dx * c, (th - 1) / 2.0 + dy * c
+        x0, y0 = int(round(cx - (ow - 1) / 2.0)), int(round(cy - (oh - 1) / 2.0))
+        xa, ya, xb, yb = max(0, x0), max(0, y0), min(tw, x0 + ow), min(th, y0 + oh)
+        if xb <= xa or yb <= ya:
+            return 0.0
+        lik = self.colour.seen_likelihood(patch, (xa, ya, xb, yb))
+        return float(lik.sum(dtype=np.float64)) / (ow * oh)  # outside the window counts 0, as in the box filter
 
     def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int) -> tuple[float, float]:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited

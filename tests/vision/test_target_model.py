@@ -222,3 +222,30 @@ def test_step_reports_what_its_confidence_is_made_of():
     for _ in range(3):  # no target: the colour score falls far below its usual level, also while searching
         gone = m.step(room())
         assert gone.lost and min(1.0, gone.psr_ratio) * min(1.0, gone.colour_ratio) < ModelConfig().lost
+
+
+def test_colour_new_to_both_histograms_is_even_odds_for_locating_but_no_evidence_for_the_target():
+    img = scene(100, 120)
+    cm = learn_from_box(img, Rect(82, 102, 37, 37))
+    new = np.full((4, 4, 3), (200, 255, 40), np.uint8)  # a green seen neither on the ball nor round it
+    assert np.allclose(cm.likelihood(new), 0.5)
+    assert np.allclose(cm.seen_likelihood(new), 0.0)
+    ball = img[112:128, 92:108]
+    assert np.array_equal(cm.seen_likelihood(ball), cm.likelihood(ball))  # the ball's own colours: as before
+    assert cm.seen_likelihood(img, (92, 112, 108, 128)).shape == (16, 16)
+
+
+def test_an_occluder_of_colours_the_target_never_showed_is_lost_at_once():
+    """A textured patch of new colours held in front of the target: its colour score is no evidence
+    for the target, so the first frame it covers the target is below `lost` (as an even-odds score it
+    rated about as well as a cluttered target's own)."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 10):
+        assert not m.step(scene(100 + i, 120)).lost
+    cover = scene(110, 120)
+    rng = np.random.default_rng(5)
+    tex = cv2.resize(rng.integers(0, 255, (8, 8, 1), dtype=np.uint8), (48, 48), interpolation=cv2.INTER_CUBIC)
+    cover[96:144, 86:134] = np.dstack([tex // 4 + 160, 255 - tex // 4, tex // 5 + 20])  # greens and cyans
+    st_ = m.step(cover)
+    assert st_.lost and st_.confidence < cfg.lost
