@@ -27,7 +27,24 @@ _SHIFT = 4  # 256 / 16
 _EPS = 1e-6
 _SEEN = 1e-3  # an object histogram share above this: a colour of the object
 _PRIOR = 1e-5
+_NEAR = 0.5  # the confidence's credit for a colour one bin from one the object showed (a lighting shift)
 _JOINT = np.array([[BINS * BINS, BINS, 1]], np.float32)  # B, G, R bits -> joint bin  # per bin, of histograms that sum to 1: far below any colour actually seen
+
+
+def _near(seen: np.ndarray) -> np.ndarray:
+    """The joint bins of `seen` (BINS^3 bools) and their neighbours up to one bin away in each channel (a
+    3 x 3 x 3 dilation): where a one-coloured target lands when the light changes a little (a rendered
+    ball lit 2.6 % brighter moves from G bin 6, R bin 14 to 7 and 15)."""
+    m = seen.reshape(BINS, BINS, BINS).copy()
+    for axis in range(3):
+        grown = m.copy()
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        grown[tuple(lo)] |= m[tuple(hi)]
+        grown[tuple(hi)] |= m[tuple(lo)]
+        m = grown
+    return m.ravel()
 
 
 def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
@@ -100,7 +117,8 @@ class ColourModel:
             self.bg = (1.0 - r) * self.bg + r * bg
         # A colour seen in neither (new light on the target, say) is as likely object as not.
         self._lut = ((self.fg + _PRIOR) / (self.fg + self.bg + 2 * _PRIOR)).astype(np.float32)
-        self._lut_seen = np.where(self.fg > _SEEN, self._lut, np.float32(0.0)).astype(np.float32)
+        seen = self.fg > _SEEN
+        self._lut_seen = (self._lut * np.where(seen, 1.0, np.where(_near(seen), _NEAR, 0.0))).astype(np.float32)
 
     def likelihood(self, patch_bgr: np.ndarray) -> np.ndarray:
         """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""
@@ -110,8 +128,9 @@ class ColourModel:
 
     def seen_likelihood(self, patch_bgr: np.ndarray, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
         """P(object | colour) per pixel of `region` (x0, y0, x1, y1; default all) of the patch, 0 for a
-        colour the object has not shown (above `_SEEN` of its histogram): the evidence *for* the target,
-        where `likelihood` gives a colour new to both histograms even odds."""
+        colour the object has not shown (above `_SEEN` of its histogram) nor one next to such a colour
+        (those count `_NEAR` of it): the evidence *for* the target, where `likelihood` gives a colour new
+        to both histograms even odds."""
         if self._lut_seen is None:
             raise RuntimeError("colour model: likelihood asked before anything was learnt")
         idx = self._bins(patch_bgr)

@@ -123,3 +123,24 @@ def test_model_reports_lost_while_the_ball_is_wholly_behind_a_bar_and_relocks_wh
             out_again.append(trusted and f.box.iou(box) >= 0.5)
     assert len(hidden) >= 5 and not any(hidden)
     assert len(out_again) >= 30 and all(out_again[5:])
+
+
+def test_model_keeps_a_one_coloured_ball_through_lighting_drift():
+    """`robot track --init` on a uniformly orange ball under +-25 % light: its colour crosses histogram
+    bins within frames; the confidence's colour score still credits it (a colour next to one the ball
+    showed counts half), so the target is never reported lost and the box stays on it."""
+    sc = Scene(320, 240, balls=[Ball(-0.5, 0.1, 2.0, vx=0.3)], light_drift=0.25)
+    cfg = PerceptionConfig()
+    img0, truth0, _ = sc.frame(0)
+
+    def box(tr):
+        (u, v), r = tr.centre, tr.radius
+        return Rect(int(round(u - r)), int(round(v - r)), int(round(2 * r + 1)), int(round(2 * r + 1)))
+
+    p = Pipeline(cfg, sc.intrinsics)
+    p.start(img0, box(truth0[0]), 0.0)
+    for i in range(1, 90):
+        img, truth, _ = sc.frame(i)
+        f = p.process(img, i / sc.fps, seq=i).followed
+        assert f is not None and not f.predicted and f.confidence >= cfg.model.lost, i
+        assert f.box.iou(box(truth[0])) >= 0.5, i

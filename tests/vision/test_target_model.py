@@ -233,6 +233,11 @@ def test_colour_new_to_both_histograms_is_even_odds_for_locating_but_no_evidence
     ball = img[112:128, 92:108]
     assert np.array_equal(cm.seen_likelihood(ball), cm.likelihood(ball))  # the ball's own colours: as before
     assert cm.seen_likelihood(img, (92, 112, 108, 128)).shape == (16, 16)
+    # the ball's colour a little brighter, one bin up in G and R: still its colour, at half credit
+    b, g, r = (30, 120, 230)
+    shifted = np.full((2, 2, 3), (b, (g // 16 + 1) * 16 + 1, (r // 16 + 1) * 16 + 1), np.uint8)
+    assert np.allclose(cm.seen_likelihood(shifted), 0.5 * cm.likelihood(shifted))
+    assert cm.likelihood(shifted)[0, 0] == pytest.approx(0.5)  # new to both histograms
 
 
 def test_an_occluder_of_colours_the_target_never_showed_is_lost_at_once():
