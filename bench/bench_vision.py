@@ -10,6 +10,11 @@ ball is wholly in view and unoccluded count), median ms per frame (CPU
 time of the update, `time.thread_time`, so other jobs on the machine weigh
 less), and the ratios of CSRT's and KCF's median to ours; then the means
 over the real sequences and the median step over all real frames pooled.
+The real frames never lose the target, so each real sequence is also run
+(ours only) with an occluder pasted over its target for a while
+(`occluded_sequences`): the separation line says what share of the frames
+with the target wholly hidden, there and in the rendered occlusion, the
+confidence puts below `perception.model.lost`.
 
 Ours is exactly what `robot track SOURCE --init x,y,w,h` runs: the default
 perception config, `robot.track.make_pipeline`, `Pipeline.process` per
@@ -191,6 +196,8 @@ class Sequence:
     frames: list[np.ndarray]
     truth: list[Rect | None]  # None: not scored on that frame (rendered ball hidden or cut by the edge)
     real: bool
+    # frames on which the target is wholly hidden: the followed row must be reported lost there
+    hidden: frozenset[int] = frozenset()
 
 
 @dataclass
@@ -202,6 +209,7 @@ class Score:
     trusted: list[tuple[bool, bool]] = field(default_factory=list)  # per scored frame: (trusted, right)
     confidence: list[tuple[float, bool]] = field(default_factory=list)  # per scored frame: (confidence, right)
     features: list[tuple[list[float], bool]] = field(default_factory=list)  # per scored frame with a model step
+    hidden: list[float] = field(default_factory=list)  # the followed row's confidence on each hidden frame
 
     @property
     def success(self) -> float:
@@ -254,16 +262,71 @@ def real_sequences(root: Path, limit: int | None) -> list[Sequence]:
     return out
 
 
+def wholly_hidden(tt, sc: Scene, i: int) -> bool:
+    """The rendered ball lies wholly behind an occluder shown at frame i."""
+    (u, v), r = tt.centre, tt.radius
+    t = i / sc.fps
+    return any(oc.t0 <= t < oc.t1 and oc.box[0] <= u - r and u + r <= oc.box[0] + oc.box[2]
+               and oc.box[1] <= v - r and v + r <= oc.box[1] + oc.box[3] for oc in sc.occluders)
+
+
 def rendered_sequences(n: int) -> list[Sequence]:
     out = []
     for name, sc in sequences().items():
-        frames, truth = [], []
+        frames, truth, hidden = [], [], set()
         for i in range(n):
             img, truths, _ = sc.frame(i)
             tt = target_truth(truths)
             frames.append(img)
             truth.append(truth_box(tt) if scored(tt, sc) or i == 0 else None)
-        out.append(Sequence(f"rendered {name}", frames, truth, False))
+            if i and wholly_hidden(tt, sc, i):
+                hidden.add(i)
+        out.append(Sequence(f"rendered {name}", frames, truth, False, frozenset(hidden)))
+    return out
+
+
+OCCLUDER_FRAMES = 20  # frames the pasted occluder stays
+OCCLUDER_SIZE = 1.6  # its sides over the target's true box's at the first of them
+OCCLUDER_COVER = 0.9  # share of the true box it must cover for the target to count as hidden
+
+
+def occluded_sequences(real: list[Sequence]) -> list[Sequence]:
+    """Each real sequence with an occluder pasted in: the real frames have the target in view throughout,
+    so they cannot tell whether a confidence below `perception.model.lost` means the target is gone.
+
+    A still rectangle, OCCLUDER_SIZE times the true box at the middle frame and centred on it, is shown
+    for OCCLUDER_FRAMES frames from there; its texture is the top-left third of another sequence's
+    middle frame (real clutter, none of this target), resized. Frames on which it covers
+    OCCLUDER_COVER of the true box are hidden (the followed row should be reported lost); the other
+    frames it is shown on, the target partly covered, are not scored; the rest are scored as usual,
+    so the success after it says whether the model found the target again.
+    """
+    out = []
+    for k, seq in enumerate(real):
+        n = len(seq.frames)
+        a = n // 2
+        H, W = seq.frames[0].shape[:2]
+        t = seq.truth[a]
+        assert t is not None
+        gw, gh = int(round(t.w * OCCLUDER_SIZE)), int(round(t.h * OCCLUDER_SIZE))
+        occ = Rect(int(round(t.x + t.w / 2 - gw / 2)), int(round(t.y + t.h / 2 - gh / 2)), gw, gh).clip(W, H)
+        other = real[(k + 1) % len(real)].frames
+        src = other[len(other) // 2]
+        patch = cv2.resize(src[:src.shape[0] // 3, :src.shape[1] // 3], (occ.w, occ.h), interpolation=cv2.INTER_AREA)
+        frames, truth, hidden = list(seq.frames), list(seq.truth), set()
+        for i in range(a, min(n, a + OCCLUDER_FRAMES)):
+            img = frames[i].copy()
+            img[occ.y:occ.y + occ.h, occ.x:occ.x + occ.w] = patch
+            frames[i] = img
+            tr = seq.truth[i]
+            assert tr is not None
+            tr = tr.clip(W, H)
+            ix = max(0, min(tr.x + tr.w, occ.x + occ.w) - max(tr.x, occ.x))
+            iy = max(0, min(tr.y + tr.h, occ.y + occ.h) - max(tr.y, occ.y))
+            if ix * iy >= OCCLUDER_COVER * tr.w * tr.h:
+                hidden.add(i)
+            truth[i] = None
+        out.append(Sequence(f"{seq.name} occluded", frames, truth, True, frozenset(hidden)))
     return out
 
 
@@ -280,11 +343,13 @@ def run_ours(seq: Sequence) -> Score:
         per = pipe.process(seq.frames[i], i / 30.0, seq=i)
         score.times.append(time.thread_time() - t0)
         score.lost += is_lost(per, cfg.model.lost)
+        f = per.followed
+        if i in seq.hidden:
+            score.hidden.append(0.0 if f is None or f.predicted else float(f.confidence))
         truth = seq.truth[i]
         if truth is None:
             continue
         score.total += 1
-        f = per.followed
         right = f is not None and f.box.iou(truth) >= 0.5
         score.hits += right
         score.trusted.append((not is_lost(per, cfg.model.lost), right))
@@ -350,12 +415,14 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     calib: list[tuple[bool, bool]] = []
     confs: list[tuple[float, bool]] = []
     feats: list[tuple[str, list[float], bool]] = []
+    hidden_conf: dict[str, list[float]] = {}
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
         scores = {"ours": run_ours(seq)}
         for name, make in makers.items():
             scores[name] = run_opencv(seq, make)
         o, k, c = scores["ours"], scores["KCF"], scores["CSRT"]
+        hidden_conf[seq.name] = o.hidden
         rows.append((seq.name, f"{w}x{h}", len(seq.frames), o.success, o.median_ms, k.success, k.median_ms,
                      c.success, c.median_ms, c.median_ms / o.median_ms, k.median_ms / o.median_ms, o.lost))
         if seq.real:
@@ -370,6 +437,19 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     head = ["sequence", "size", "frames", "ours", "ours ms", "KCF", "KCF ms", "CSRT", "CSRT ms",
             "CSRT ms / ours", "KCF ms / ours", "ours lost"]
     table("Success (IoU >= 0.5, initialised once on the first box) and median ms per frame", head, rows)
+    threshold = PerceptionConfig().model.lost
+    hidden = {seq.name: hidden_conf[seq.name] for seq in real + rendered if seq.hidden}
+    occ_rows = []
+    for seq in occluded_sequences(real):
+        o = run_ours(seq)
+        plain = next(r for r in rows if r[0] == seq.name.removesuffix(" occluded"))
+        occ_rows.append((seq.name, len(seq.hidden), sum(c < threshold for c in o.hidden), o.success, plain[3],
+                         o.median_ms))
+        hidden[seq.name] = o.hidden
+        print(f"  {seq.name}: done", file=sys.stderr, flush=True)
+    table(f"Real sequences with an occluder pasted in ({OCCLUDER_FRAMES} frames from the middle one; ours): hidden "
+          f"frames reported lost, success on the frames it does not cover", [
+              "sequence", "hidden frames", "reported lost", "success", "success without it", "ours ms"], occ_rows)
     med = {k: statistics.median(v) * 1e3 for k, v in pooled.items()}
     mean = {k: sum(v) / len(v) for k, v in means.items()}
     worst = min(r[3] / max(r[7], 1e-9) for r, s in zip(rows, real + rendered) if s.real)
@@ -387,7 +467,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     print(f"Confidence threshold (perception.model.lost) on the real frames: {len(right)} right (IoU >= 0.5), "
           f"{100 * sum(right) / max(1, len(right)):.1f} % of them trusted; {len(wrong)} wrong, "
           f"{100 * (len(wrong) - sum(wrong)) / max(1, len(wrong)):.1f} % of them reported lost.")
-    print(separation(confs, PerceptionConfig().model.lost))
+    print(separation(confs, threshold, hidden))
     for line in learnt_confidence(feats):
         print(line)
 
@@ -435,14 +515,22 @@ def auc(right: list[float], wrong: list[float]) -> float:
     return float(u / (len(right) * len(wrong)))
 
 
-def separation(confs: list[tuple[float, bool]], threshold: float) -> str:
+def separation(confs: list[tuple[float, bool]], threshold: float, hidden: dict[str, list[float]] | None = None) -> str:
     """How well the followed row's confidence separates right frames (IoU >= 0.5) from wrong ones on the
     real frames: the AUC, the shares split by `threshold`, and the threshold that would split them best
-    (largest balanced accuracy) for comparison."""
+    (largest balanced accuracy) for comparison; then, per source, the share of frames with the target
+    wholly hidden (`hidden`: their confidences) that are below `threshold`, i.e. reported lost."""
     right = [c for c, ok in confs if ok]
     wrong = [c for c, ok in confs if not ok]
+    gone = ""
+    if hidden:
+        every = [c for v in hidden.values() for c in v]
+        parts = ", ".join(f"{name} {sum(c < threshold for c in v)}/{len(v)}" for name, v in hidden.items())
+        gone = (f" Target wholly hidden: {100 * sum(c < threshold for c in every) / max(1, len(every)):.1f} % "
+                f"of {len(every)} frames below the threshold ({parts}).")
     if not right or not wrong:
-        return f"Confidence separation: {len(right)} right and {len(wrong)} wrong real frames (no AUC without both)."
+        return (f"Confidence separation: {len(right)} right and {len(wrong)} wrong real frames (no AUC without "
+                f"both).{gone}")
 
     def shares(t: float) -> tuple[float, float]:
         return sum(c >= t for c in right) / len(right), sum(c < t for c in wrong) / len(wrong)
@@ -453,7 +541,7 @@ def separation(confs: list[tuple[float, bool]], threshold: float) -> str:
     return (f"Confidence separation on the real frames: AUC {auc(right, wrong):.3f} (right vs wrong frames); at "
             f"the threshold {threshold:g}: {100 * ra:.1f} % of right frames above it, {100 * wb:.1f} % of wrong "
             f"frames below it; the best single threshold here ({best:.3f}) would split {100 * bra:.1f} % / "
-            f"{100 * bwb:.1f} %.")
+            f"{100 * bwb:.1f} %.{gone}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,3 +19,31 @@ def test_separation_reports_the_shares_at_the_threshold_and_the_best_one():
     assert "AUC 0.750" in line
     assert "100.0 % of right frames above it, 50.0 % of wrong frames below it" in line
     assert "no AUC" in separation([(0.9, True)], 0.3)
+
+
+def test_separation_adds_the_share_of_wholly_hidden_frames_below_the_threshold_per_source():
+    line = separation([(0.9, True), (0.2, False)], 0.3, {"rendered occlusion": [0.1, 0.2, 0.5], "coke occluded": [0.0]})
+    assert "Target wholly hidden: 75.0 % of 4 frames below the threshold" in line
+    assert "rendered occlusion 2/3, coke occluded 1/1" in line
+    assert "Target wholly hidden: 0.0 % of 1 frames" in separation([(0.9, True)], 0.3, {"x": [0.4]})
+
+
+def test_pasted_occluder_hides_the_target_frames_it_covers_and_scores_the_rest():
+    import numpy as np
+
+    from bench.bench_vision import OCCLUDER_FRAMES, Sequence, occluded_sequences
+    from vision.types import Rect
+
+    n = 60
+    frames = [np.full((120, 160, 3), 40 + i, np.uint8) for i in range(n)]
+    still = Sequence("still", frames, [Rect(70, 50, 20, 20)] * n, True)
+    other = [np.full((120, 160, 3), 200, np.uint8)] * n  # the texture the still one's occluder gets
+    moving = Sequence("moving", other, [Rect(2 * i, 50, 20, 20) for i in range(n)], True)
+    a, b = occluded_sequences([still, moving])
+    assert a.name == "still occluded" and a.hidden == frozenset(range(n // 2, n // 2 + OCCLUDER_FRAMES))
+    assert all(a.truth[i] is None for i in a.hidden) and a.truth[n // 2 - 1] is not None
+    assert a.truth[n // 2 + OCCLUDER_FRAMES] is not None
+    assert not np.array_equal(a.frames[n // 2], frames[n // 2]) and a.frames[0] is frames[0]
+    # a target moving 2 px a frame leaves the 1.6x box within a few frames: those are covered, not hidden
+    assert 0 < len(b.hidden) < OCCLUDER_FRAMES and min(b.hidden) == n // 2
+    assert all(b.truth[i] is None for i in range(n // 2, n // 2 + OCCLUDER_FRAMES))
