@@ -47,6 +47,7 @@ from vision.types import Rect
 
 _KERNEL3 = np.ones((3, 3), np.uint8)
 _MAX_CANDIDATES = 8  # outside windows verified per frame while lost
+_RELOCK_INSIDE = 0.8  # share of its box a re-detected candidate must have inside the frame
 _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
 _FINE_Y = np.ascontiguousarray(_FINE_X.T)
@@ -515,9 +516,14 @@ class TargetModel:
         best = None
         for c in starts:
             f = self._evaluate(image, c)
-            if best is None or f.confidence > best[1]:
-                best = (self._clamp(f.centre), f.confidence, f.psr, f.colour, f.peak)
-            if f.confidence >= cfg.relock:
+            at = self._clamp(f.centre)
+            # a candidate mostly beyond the frame edge cannot be verified: its window there is replicated
+            # border pixels, on which look-alikes score well (real sequences with a pasted occluder: the
+            # false re-locks on deer, singer1 and tiger1 were all boxes 50-72 % inside the frame)
+            conf = f.confidence if self._inside(at) >= _RELOCK_INSIDE else min(f.confidence, cfg.relock * 0.999)
+            if best is None or conf > best[1]:
+                best = (at, conf, f.psr, f.colour, f.peak)
+            if conf >= cfg.relock:
                 break
         assert best is not None
         new, conf, psr, colour, peak = best
@@ -540,6 +546,15 @@ class TargetModel:
         self.last = ModelStep(self.box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True,
                               *self._ratios(psr, colour), peak)
         return self.last
+
+
+    def _inside(self, centre: tuple[float, float]) -> float:
+        """Share of the model's box at `centre` (unclipped) that lies inside the frame."""
+        w, h = self.size
+        W, H = self.frame_size
+        iw = max(0.0, min(centre[0] + w / 2.0, float(W)) - max(centre[0] - w / 2.0, 0.0))
+        ih = max(0.0, min(centre[1] + h / 2.0, float(H)) - max(centre[1] - h / 2.0, 0.0))
+        return iw * ih / max(1e-9, w * h)
 
 
 def _fft_size(cells: float) -> int:

@@ -254,3 +254,22 @@ def test_an_occluder_of_colours_the_target_never_showed_is_lost_at_once():
     cover[96:144, 86:134] = np.dstack([tex // 4 + 160, 255 - tex // 4, tex // 5 + 20])  # greens and cyans
     st_ = m.step(cover)
     assert st_.lost and st_.confidence < cfg.lost
+
+
+def test_lost_model_does_not_relock_on_a_candidate_mostly_beyond_the_frame_edge():
+    """While lost, a candidate whose box lies half outside the image is not re-locked on (its window
+    there is replicated border pixels, which look-alikes match well); the same target wholly in view is."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
+    for i in range(1, 8):
+        m.step(scene(60 + i, 60))
+    for _ in range(2):
+        m.step(room())
+    assert m.lost
+    for _ in range(40):  # the ball half out of the right edge (its centre 4 px inside)
+        st_ = m.step(scene(316, 120))
+        assert st_.lost and st_.confidence < cfg.lost
+    for i in range(60):
+        if not m.step(scene(250, 120)).lost:
+            break
+    assert not m.lost and math.dist(m.centre, (250, 120)) < 4.0
