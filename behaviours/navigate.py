@@ -14,22 +14,26 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from typing import Callable
+from typing import Callable, Literal
 
 from behaviours.types import Behaviour, Command
+from core.schema import spec
 from core.types import BaseState, PanTiltState
 from vision.types import Percept
 
 
 @dataclass(frozen=True)
 class NavigateConfig:
-    max_speed: float = 0.5  # m/s (the seed's Pioneer drove at 0.5 m/s)
-    max_turn: float = 1.2  # rad/s
-    turn_gain: float = 1.5  # rad/s per rad of heading error
-    influence: float = 1.0  # m: obstacles nearer than this repel
-    repulsion: float = 0.6
-    stop_distance: float = 0.3  # m ahead: stop
-    ahead: float = 0.6  # rad: a ranger within this of forward looks ahead
+    """The potential-field gains; also the robot config's `behaviour` section with `type: navigate`."""
+
+    type: Literal["navigate"] = "navigate"
+    max_speed: float = spec(0.5, gt=0.0, le=3.0, unit="m/s", doc="top forward speed (the seed's Pioneer drove at 0.5 m/s)")
+    max_turn: float = spec(1.2, gt=0.0, le=6.0, unit="rad/s", doc="turn rate cap")
+    turn_gain: float = spec(1.5, gt=0.0, le=20.0, unit="1/s", doc="turn rate per rad between the heading and the field's resultant")
+    influence: float = spec(1.0, gt=0.0, le=5.0, unit="m", doc="ranger echoes nearer than this repel")
+    repulsion: float = spec(0.6, ge=0.0, le=10.0, doc="strength of the repulsion (Khatib's potential, 1/d - 1/influence)")
+    stop_distance: float = spec(0.3, ge=0.0, le=3.0, unit="m", doc="stop (turning only) when an echo ahead is this near")
+    ahead: float = spec(0.6, gt=0.0, le=3.2, unit="rad", doc="a ranger within this of forward looks ahead")
 
 
 def wrap(a: float) -> float:

@@ -39,8 +39,16 @@ class RobotAgent:
             del self._headings[:100]
 
     def heading_at(self, t: float) -> float | None:
+        """The heading at time t; the newest one when t is not within the kept history.
+
+        A camera on another computer stamps its frames with its own clock; a
+        time outside what the robot remembers (by more than a second) says the
+        clocks disagree, and the heading when the guidance arrived is the best
+        guess (off by the turn during the message's delay)."""
         if not self._headings:
             return None
+        if not self._headings[0][0] - 1.0 <= t <= self._headings[-1][0] + 1.0:
+            return self._headings[-1][1]
         i = bisect.bisect_left(self._headings, (t, -math.inf))
         i = min(max(i, 0), len(self._headings) - 1)
         return self._headings[i][1]

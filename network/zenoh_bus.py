@@ -22,8 +22,12 @@ from network.messages import MessageError, Probe, decode, encode
 log = logging.getLogger(__name__)
 
 
-def zenoh_config(cfg: NetworkConfig, index: int, peers: int, base: Path):
-    """Session config for participant `index` (-1: the simulated world) of `peers` agents."""
+def zenoh_config(cfg: NetworkConfig, index: int | None, peers: int, base: Path):
+    """Session config for participant `index` (-1: the simulated world; None: a robot) of `peers` agents.
+
+    A robot has no port of its own: it listens on a free port of `zenoh.host`
+    and dials every agent (the agents never dial it), so any number of robots
+    can join without a port plan."""
     import zenoh
 
     z = cfg.zenoh
@@ -38,7 +42,7 @@ def zenoh_config(cfg: NetworkConfig, index: int, peers: int, base: Path):
     conf.insert_json5("mode", json.dumps(z.mode))
     conf.insert_json5("scouting/multicast/enabled", "false")
     ports = [z.base_port + i for i in range(-1, peers)]
-    mine = z.base_port + index
+    mine = z.base_port + index if index is not None else 0
     if z.mode == "peer":
         conf.insert_json5("listen/endpoints", json.dumps([f"tcp/{z.host}:{mine}"]))
     connect = [f"tcp/{z.host}:{p}" for p in ports if p != mine] if z.mode == "peer" else []
@@ -51,7 +55,7 @@ def zenoh_config(cfg: NetworkConfig, index: int, peers: int, base: Path):
 class ZenohBus:
     """Publish messages, and queue the ones heard (decoded and checked) for the agent's own thread."""
 
-    def __init__(self, cfg: NetworkConfig, name: str, index: int, peers: int, key: bytes | None,
+    def __init__(self, cfg: NetworkConfig, name: str, index: int | None, peers: int, key: bytes | None,
                  base: Path, probes_for: str | None = None) -> None:
         import zenoh
 

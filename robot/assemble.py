@@ -117,6 +117,9 @@ class Robot:
     def make_loop(self, observers: list[Callable] | None = None) -> Loop:
         lc = self.config.loop
         limits = LoopLimits(1.0 / lc.rate, lc.camera_timeout, lc.base_timeout, lc.startup_grace, lc.overrun_limit)
+        link = getattr(self.behaviour, "link", None)
+        if link is not None:  # what the robot said to the camera network in a tick goes out after it
+            observers = list(observers or []) + [link.flush]
         # the robot's clock times the freshness checks: in lockstep simulation a slow tick costs no world time
         return Loop(self.camera, self.base, self.perception, self.behaviour, limits, self.pantilt, observers,
                     speaker=self.speaker, clock=self.clock.now)
@@ -177,10 +180,16 @@ def build_robot(cfg: RobotConfig, world_file: str | Path | None = None, seed: in
         runner.devices.insert(0, BodyFromOdometry(world, base))
     devices += [d for d in (base, pantilt, camera) if d is not None]
     perception = build_perception(cfg, camera.intrinsics)
-    behaviour = build_behaviour(cfg, pantilt.limits if pantilt is not None else None, base.limits)
+    link = None
+    if cfg.behaviour.type == "navigate":
+        from robot.network_link import NetworkLink
+        link = NetworkLink(cfg)  # opened after the devices, closed before them
+    behaviour = build_behaviour(cfg, pantilt.limits if pantilt is not None else None, base.limits, link)
     speaker = _build_speaker(cfg, base, simulated=runner is not None)
     if speaker is not None and speaker is not base:
         devices.append(speaker)
+    if link is not None:
+        devices.append(link)
     robot = Robot(cfg, clock, base, camera, pantilt, perception, behaviour, world, runner, devices, speaker)
     robot.world_spec = spec  # type: ignore[attr-defined]
     return robot
@@ -212,11 +221,14 @@ def build_perception(cfg: RobotConfig, intrinsics: Intrinsics) -> Any:
 
 
 def build_behaviour(cfg: RobotConfig, head_limits: PanTiltLimits | None = None,
-                    drive_limits: DriveLimits | None = None) -> Any:
+                    drive_limits: DriveLimits | None = None, link: Any = None) -> Any:
     b = cfg.behaviour
     if b.type == "follow":
         from behaviours.follow import FollowBehaviour
         return FollowBehaviour(b, cfg.loop.rate, head_limits, drive_limits)
+    if b.type == "navigate":
+        from robot.network_link import NetworkLink, NetworkNavigate
+        return NetworkNavigate(cfg, link if link is not None else NetworkLink(cfg))
     raise ConfigError(f"behaviour.type: {b.type!r} has no builder")
 
 

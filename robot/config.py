@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Literal, Union
 
 from behaviours.follow_config import FollowConfig
+from behaviours.navigate import NavigateConfig
 from drivers.camera.config import OpenCVCameraConfig, RealSenseConfig
 from drivers.kobuki.config import KobukiConfig
 from drivers.mavlink_pwm.config import MavlinkPwmConfig
@@ -126,6 +127,17 @@ class SimConfig:
 
 
 @dataclass
+class NetworkLinkConfig:
+    """This robot on a seed 004 camera network (used by `behaviour: {type: navigate}`)."""
+
+    config: str | None = spec(None, doc="the camera network's config file (configs/network/*.yaml): its name, "
+                              "key_file and zenoh section; next to this config, else the current directory")
+    robot: str = spec("", doc="this robot's name on the network: a robot (its LED marker) of the network's world file")
+    guidance_timeout: float = spec(3.0, gt=0.0, le=30.0, unit="s",
+                                   doc="no guidance from the network this long: stand still (stale guidance is a stop)")
+
+
+@dataclass
 class SummaryConfig:
     tolerance: float = spec(0.25, gt=0.0, le=5.0, unit="m", doc="distance error counted as 'within tolerance'")
 
@@ -133,6 +145,7 @@ class SummaryConfig:
 BaseSection = Union[SimBaseConfig, P2OSConfig, KobukiConfig, MavlinkPwmConfig]
 CameraSection = Union[SimCameraConfig, OpenCVCameraConfig, RealSenseConfig]
 PanTiltSection = Union[NoPanTiltConfig, SimPanTiltConfig, ViscaConfig]
+BehaviourSection = Union[FollowConfig, NavigateConfig]
 
 
 @dataclass
@@ -147,7 +160,8 @@ class RobotConfig:
     pantilt: PanTiltSection = field(default_factory=lambda: NoPanTiltConfig("none"))
     # An empty or partial config gets the tracking pipeline and the follow behaviour, what configs/*.yaml use.
     perception: PerceptionConfig = field(default_factory=PerceptionConfig)
-    behaviour: FollowConfig = field(default_factory=FollowConfig)
+    behaviour: BehaviourSection = field(default_factory=FollowConfig)
+    network: NetworkLinkConfig = field(default_factory=NetworkLinkConfig)
     speaker: SpeakerConfig = field(default_factory=SpeakerConfig)
     loop: LoopConfig = field(default_factory=LoopConfig)
     sim: SimConfig = field(default_factory=SimConfig)
@@ -193,6 +207,10 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
         raise ConfigError("source: set by the loader, not by the file", str(p))
     data = apply_overrides(data, list(overrides))
     data["source"] = str(p)
+    behaviour = data.get("behaviour")
+    if isinstance(behaviour, dict) and "type" not in behaviour:
+        # a behaviour section written before `navigate` existed (no `type`) is the follow behaviour, as it was
+        data["behaviour"] = {"type": "follow", **behaviour}
     if data.get("fake") is True:
         for section in ("base", "camera", "pantilt"):
             dev = data.get(section)
@@ -214,6 +232,12 @@ def _cross_checks(cfg: RobotConfig, source: str) -> None:
                         f"({1.0 / fps:.3f} s), expected at least one frame interval")
     if cfg.simulated and cfg.sim.step > 1.0 / cfg.loop.rate:
         problems.append(f"sim.step: {cfg.sim.step} s is longer than one tick, expected at most {1.0 / cfg.loop.rate:.4f}")
+    if cfg.behaviour.type == "navigate":
+        if cfg.network.config is None:
+            problems.append("network.config: null, expected the camera network's config file "
+                            "(behaviour.type: navigate takes its goal from the network's guidance)")
+        if not cfg.network.robot:
+            problems.append('network.robot: "", expected this robot\'s name on the network (a robot of its world file)')
     if problems:
         raise ConfigError(problems, source)
 

@@ -207,6 +207,11 @@ def format_summary(s: dict[str, Any]) -> str:
             lines.append(f"  target at {b['speed_min_mps']:.2f}{top} m/s ({b['samples']} samples): distance error "
                          f"median {f(b['median_m'], ' m')}, mean signed {f(b['mean_signed_m'], ' m', 3)}, "
                          f"within tolerance {b['within_tolerance_share'] * 100:.0f} %")
+    if "network" in s:  # behaviour.type: navigate
+        n = s["network"]
+        lines.append(f"network {n['network']}, robot {n['robot']}: heard {n['heard']} messages, sent {n['sent']}, "
+                     f"rejected {n['rejected']}; arrived at {', '.join(n['arrived']) or 'no call'}"
+                     + (f"; on route {'-'.join(n['route'])}" if n["route"] else ""))
     lines += [
         f"ticks: {s['ticks']}, overrun: {s['overruns']}",
     ]

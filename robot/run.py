@@ -12,7 +12,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Callable, TextIO
 
 from core.errors import ConfigError, RobotError, SafetyStop, StopReason
 from robot.assemble import Robot, build_robot
@@ -69,11 +69,19 @@ def _truth_fn(robot: Robot):
 def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None, duration: float | None = None,
         summary_json: str | None = None, realtime: bool | None = None, out: TextIO | None = None,
         status_stream: TextIO | None = None, status: bool | None = None, record: str | None = None,
-        view: str | None = None, record_format: str = "png") -> tuple[int, dict[str, Any]]:
-    """Run a robot; returns (exit code, summary). Exit 0 when the scenario ran its course or was interrupted by the user."""
+        view: str | None = None, record_format: str = "png",
+        attach: Callable[[Robot], None] | None = None) -> tuple[int, dict[str, Any]]:
+    """Run a robot; returns (exit code, summary). Exit 0 when the scenario ran its course or was interrupted by the user.
+
+    `attach(robot)` is called with the assembled robot before it opens: a
+    test hangs what lives beside the robot in its world on the simulation's
+    steps (the camera network's simulated cameras, tests/network/test_robot_run.py).
+    """
     out = out or sys.stdout
     status_stream = status_stream or sys.stderr
     robot = build_robot(cfg, world_file, seed)
+    if attach is not None:
+        attach(robot)
     spec = getattr(robot, "world_spec", None)
     if duration is None:
         duration = cfg.sim.duration if cfg.sim.duration is not None else (spec.duration if spec is not None else None)
@@ -168,6 +176,9 @@ def run(cfg: RobotConfig, world_file: str | None = None, seed: int | None = None
     if changes is not None:
         extra["state_changes"] = [{"time": round(c.time - sim_t0[0], 3), "from": c.source, "to": c.dest,
                                    "reason": c.reason} for c in changes]
+    network = getattr(robot.behaviour, "summary", None)
+    if network is not None:
+        extra["network"] = network()
     if robot.runner is not None:
         extra["time_factor"] = round(extra["sim_time_s"] / wall, 2) if wall > 0 else None
         extra["seed"] = seed if seed is not None else (cfg.sim.seed if cfg.sim.seed is not None else spec.seed)

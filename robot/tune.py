@@ -32,6 +32,7 @@ import control as ct
 import numpy as np
 
 from behaviours.pid import PidGains
+from core.errors import ConfigError
 from robot.config import RobotConfig, load_config
 
 
@@ -95,6 +96,9 @@ def analyse(name: str, open_loop, dt: float, ticks: int) -> LoopReport:
 def analyse_config(cfg: RobotConfig) -> list[LoopReport]:
     """Every loop the config's behaviour closes."""
     b = cfg.behaviour
+    if b.type != "follow":
+        raise ConfigError(f"behaviour.type: {b.type}: robot tune analyses the follow behaviour's loops; "
+                          "expected behaviour.type: follow")
     dt = 1.0 / cfg.loop.rate
     d = delay_ticks(cfg)
     D = _delay(dt, d)

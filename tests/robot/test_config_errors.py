@@ -36,7 +36,11 @@ CASES = [
     ("base:\n  type: sim\n  ranges:\n    - {angle_deg: 400}\n", ["base.ranges.0.angle_deg: 400.0 is out of range"]),
     ("behaviour:\n  distance: '1 m'\n", ["behaviour.distance: got '1 m', expected a number"]),
     # the toy follower and detector are gone: naming them is an error that lists what is there
-    ("behaviour:\n  type: simple-follow\n", ["behaviour.type: got 'simple-follow'", "'follow'"]),
+    ("behaviour:\n  type: simple-follow\n", ["behaviour.type: ", "'simple-follow', expected one of", "'follow'"]),
+    # navigate steers by the camera network's guidance: without a network to hear it would never move
+    ("behaviour:\n  type: navigate\n", ["network.config: null, expected the camera network's config file",
+                                        "network.robot: \"\", expected this robot's name"]),
+    ("behaviour:\n  type: navigate\n  max_speed: 9\n", ["behaviour.max_speed: 9.0 is out of range"]),
     ("perception:\n  type: colour-threshold\n", ["perception.type: got 'colour-threshold'", "'tracking'"]),
 ]
 
