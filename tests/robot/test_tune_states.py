@@ -49,3 +49,13 @@ def test_states_prints_every_transition(capsys) -> None:
         assert edge in out
     assert main(["states", str(REPO / "configs/sim.yaml"), "--format", "dot"]) == 0
     assert "digraph" in capsys.readouterr().out
+
+
+def test_tune_of_a_navigate_config_says_it_models_follow_only() -> None:
+    """`navigate` closes no PID loop of follow's; tuning it is a clear config error, not an AttributeError."""
+    from core.errors import ConfigError
+    cfg = load_config(REPO / "configs" / "pioneer.yaml", ["behaviour={type: navigate}",
+                                                         "network.config=configs/network/building.yaml",
+                                                         "network.robot=r1"])
+    with pytest.raises(ConfigError, match="behaviour.type: navigate: robot tune analyses the follow"):
+        analyse_config(cfg)
