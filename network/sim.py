@@ -77,11 +77,11 @@ class NetworkSim:
         view = self.views[cam]
         rs = view.robots[robot]
         pts = view.strip_centres(rs, x, y, th)
-        inside = [view.sees(px, py, rs.marker_height, margin=6) for _, px, py in pts]
+        inside = [view.visible(px, py, rs.marker_height, margin=6) for _, px, py in pts]
         # "out" only when no strip reaches into the frame at all (a strip's centre may lie past the edge
         # while half of it shows): a half strip a camera sees is neither a hit nor a miss.
         reach = -0.5 * self._px_per_strip(cam)
-        touching = [view.sees(px, py, rs.marker_height, margin=reach) for _, px, py in pts]
+        touching = [view.visible(px, py, rs.marker_height, margin=reach) for _, px, py in pts]
         if all(inside):
             import numpy as np
             uv = view.project(np.array([[x, y, rs.marker_height]]))
@@ -167,7 +167,7 @@ class NetworkSim:
         return edges
 
     def true_graph(self, alive_only: bool = True) -> set[frozenset[str]]:
-        """Camera pairs that both see a marker's centre somewhere on the robots' patrol paths.
+        """Camera pairs that both see a marker's centre somewhere on the robots' patrol paths (walls hide it).
 
         The centre, not the whole marker: a camera finds a robot from two of its strips, so two views
         that share only the edge where half a marker shows in each do overlap for the network."""
@@ -178,7 +178,7 @@ class NetworkSim:
             s = 0.0
             while s < total:
                 x, y, th = _along(r.waypoints, s)
-                seen = [c for c in cams if self.views[c].sees(x, y, r.marker_height, margin=6)]
+                seen = [c for c in cams if self.views[c].visible(x, y, r.marker_height, margin=6)]
                 for i, a in enumerate(seen):
                     for b in seen[i + 1:]:
                         edges.add(frozenset((a, b)))

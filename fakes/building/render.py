@@ -4,8 +4,13 @@ The projection here is written for the fake alone (it does not share the
 detector's calibration code, so an error in one is not hidden by the other).
 A camera looking straight down at yaw psi has the image's top facing floor
 direction psi; a tilt turns its view toward that direction. The floor plan is
-warped into each view once; robots (body and LED strips), people (waving arms),
-spurious lights and the markers' reflections on glossy floor are drawn per frame.
+warped into each view once, with the blocks standing `height` m tall (their
+silhouettes drawn over the floor); robots (body and LED strips), people
+(waving arms), spurious lights and the markers' reflections on glossy floor
+are drawn per frame, each only when the segment from the camera to it passes
+through no block (a strip behind a wall is not seen; a ceiling camera sees
+over a wall into the corridor beyond only where its line of sight clears the
+wall's top).
 """
 
 from __future__ import annotations
@@ -20,6 +25,25 @@ from fakes.building.spec import BuildingSpec, CameraSpec, RobotSpec
 STRIP_BGR = {"R": (40, 40, 245), "B": (245, 90, 30)}
 REFLECTION_BGR = {"R": (40, 40, 165), "B": (170, 70, 35)}
 MAP_PPM = 25.0  # floor map pixels per metre
+
+
+def segment_hits_box(a: tuple[float, float, float], b: tuple[float, float, float],
+                     lo: tuple[float, float, float], hi: tuple[float, float, float]) -> bool:
+    """True when the segment a-b passes through the inside of the box lo-hi (slab test; grazing it does not count)."""
+    t0, t1 = 0.0, 1.0
+    for k in range(3):
+        d = b[k] - a[k]
+        if abs(d) < 1e-12:
+            if not lo[k] < a[k] < hi[k]:
+                return False
+            continue
+        u, v = (lo[k] - a[k]) / d, (hi[k] - a[k]) / d
+        if u > v:
+            u, v = v, u
+        t0, t1 = max(t0, u), min(t1, v)
+        if t0 >= t1:
+            return False
+    return True
 
 
 def camera_matrices(cam: CameraSpec, yaw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -51,6 +75,15 @@ class CameraView:
         self._noise_pos = [np.clip(n, 0, 255).astype(np.uint8) for n in self._noise]
         self._noise_neg = [np.clip(-n, 0, 255).astype(np.uint8) for n in self._noise]
         self._k = 0
+        eye = (cam.x, cam.y, cam.z)
+        # blocks the camera is not inside: the ones that can stand between it and something
+        self._boxes = [((b.x0, b.y0, 0.0), (b.x1, b.y1, b.height)) for b in spec.blocks if b.height > 0
+                       and not (b.x0 < cam.x < b.x1 and b.y0 < cam.y < b.y1 and cam.z < b.height)]
+        self._eye = eye
+
+    def occluded(self, x: float, y: float, z: float) -> bool:
+        """True when a block stands between the camera and the point (x, y, z)."""
+        return any(segment_hits_box(self._eye, (x, y, z), lo, hi) for lo, hi in self._boxes)
 
     def _floor_map(self) -> np.ndarray:
         s = self.spec
@@ -81,6 +114,14 @@ class CameraView:
         H = self.K @ np.column_stack([self.R[:, 0], self.R[:, 1], self.t]) @ M
         self._bg = cv2.warpPerspective(self._floor, H, (self.cam.width, self.cam.height),
                                        flags=cv2.INTER_LINEAR, borderValue=(20, 20, 20))
+        for lo, hi in self._boxes:  # a standing block hides the floor behind it: its silhouette, top lit
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, hi[2])])
+            px = self.project(corners)
+            if px is None:
+                continue
+            hull = cv2.convexHull(np.round(px * 16).astype(np.int32))
+            cv2.fillConvexPoly(self._bg, hull, (48, 48, 52), cv2.LINE_AA, shift=4)
+            self._poly(self._bg, corners[[1, 3, 7, 5]], (70, 70, 76))  # the top face
         self._yaw = yaw
 
     def project(self, pts: np.ndarray) -> np.ndarray | None:
@@ -136,15 +177,21 @@ class CameraView:
         for r in state["robots"]:
             spec = self.robots[r["name"]]
             x, y, th = r["x"], r["y"], r["theta"]
+            h = spec.marker_height
             if any(g.x0 < x < g.x1 and g.y0 < y < g.y1 for g in self.spec.glossy):
                 for colour, sx, sy in self.strip_centres(spec, x, y, th):
-                    self._poly(img, self._rect(sx, sy, -spec.marker_height, th, spec.strip_length * 1.2,
-                                               spec.strip_width * 2.5), REFLECTION_BGR[colour])
-            self._poly(img, self._disc(x, y, spec.marker_height - 0.02, spec.radius, 16), (60, 58, 55))
+                    if not self.occluded(sx, sy, -h):
+                        self._poly(img, self._rect(sx, sy, -h, th, spec.strip_length * 1.2,
+                                                   spec.strip_width * 2.5), REFLECTION_BGR[colour])
+            if not self.occluded(x, y, h - 0.02):
+                self._poly(img, self._disc(x, y, h - 0.02, spec.radius, 16), (60, 58, 55))
             for colour, sx, sy in self.strip_centres(spec, x, y, th):
-                self._poly(img, self._rect(sx, sy, spec.marker_height, th, spec.strip_length, spec.strip_width),
-                           STRIP_BGR[colour])
+                if not self.occluded(sx, sy, h):
+                    self._poly(img, self._rect(sx, sy, h, th, spec.strip_length, spec.strip_width),
+                               STRIP_BGR[colour])
         for p in state["people"]:
+            if self.occluded(p["x"], p["y"], 1.4):
+                continue
             r, g, b = p["colour"]
             self._poly(img, self._disc(p["x"], p["y"], 1.4, 0.25), (b, g, r))
             self._poly(img, self._disc(p["x"], p["y"], 1.7, 0.11), (120, 150, 190))
@@ -153,6 +200,8 @@ class CameraView:
                 ax, ay = p["x"] + 0.45 * math.cos(a), p["y"] + 0.45 * math.sin(a)
                 self._poly(img, self._rect(ax, ay, 1.75, a, 0.6, 0.1), (b, g, r))
         for l in state["lights"]:
+            if self.occluded(l["x"], l["y"], l["z"]):
+                continue
             bgr = STRIP_BGR[l["colour"]]
             if abs(l["length"] - l["width"]) < 1e-6:
                 self._poly(img, self._disc(l["x"], l["y"], l["z"], l["length"] / 2), bgr)
@@ -164,8 +213,12 @@ class CameraView:
             cv2.subtract(img, self._noise_neg[k], dst=img)
         return img
 
+    def visible(self, x: float, y: float, z: float, margin: float = 8.0) -> bool:
+        """True when the point at height z is inside the image and no block stands in front of it (truth)."""
+        return self.sees(x, y, z, margin) and not self.occluded(x, y, z)
+
     def sees(self, x: float, y: float, z: float, margin: float = 8.0) -> bool:
-        """True when the floor-plane point at height z is inside the image (truth for the benchmarks)."""
+        """True when the floor-plane point at height z is inside the image (walls aside: see `visible`)."""
         if self._yaw is None:
             self._setup(self.cam.yaw)
         px = self.project(np.array([[x, y, z]]))

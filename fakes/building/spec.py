@@ -14,12 +14,16 @@ from core.schema import apply_overrides, load, read_yaml, spec
 
 @dataclass(frozen=True)
 class Block:
-    """A solid block of the floor plan (walls, the rooms' walls): rendered dark, robots cannot enter it."""
+    """A solid block of the floor plan (walls, the rooms' walls): rendered dark, robots cannot enter it.
+
+    It stands `height` m tall, so a camera does not see what is behind it
+    (fakes/building/render.py); glossy areas use only its footprint."""
 
     x0: float = spec(doc="west edge", unit="m")
     y0: float = spec(doc="south edge", unit="m")
     x1: float = spec(doc="east edge", unit="m")
     y1: float = spec(doc="north edge", unit="m")
+    height: float = spec(2.5, ge=0.0, le=50.0, doc="how tall it stands: cameras do not see through it (0: a mark on the floor)", unit="m")
 
     def __post_init__(self) -> None:
         if self.x1 <= self.x0 or self.y1 <= self.y0:

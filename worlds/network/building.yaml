@@ -1,11 +1,11 @@
 # Seed 004's simulated building: a corridor loop around a block of rooms, a room to the east through a door,
-# five ceiling cameras whose views overlap in a ring (A-B-C-D-A) plus C-E, two robots with distinct LED
-# markers. Keys: docs/readme/network.md. Metres, x east, y north, radians CCW from +x.
+# five ceiling cameras whose views overlap in a ring (A-B-C-D-A) plus C-E (walls 2.5 m tall: no camera sees a
+# robot behind one), two robots with distinct LED markers. Keys: docs/readme/network.md. Metres, x east, y north, radians CCW from +x.
 seed: 4
 width: 18.0
 depth: 9.0
 noise: 4.0
-blocks:
+blocks:                                     # 2.5 m tall (the default): cameras do not see through them
   - {x0: 3.0, y0: 3.0, x1: 10.0, y1: 6.0}    # the rooms inside the loop
   - {x0: 13.0, y0: 0.0, x1: 13.2, y1: 4.0}   # wall to the east room, door from y 4.0 to 5.4
   - {x0: 13.0, y0: 5.4, x1: 13.2, y1: 9.0}
@@ -15,7 +15,7 @@ cameras:
   - {name: A, x: 1.5, y: 1.5, z: 4.0, yaw: 1.5708, fov: 1.9}
   - {name: B, x: 8.0, y: 1.5, z: 4.0, yaw: 1.5708, fov: 1.9}
   - {name: C, x: 11.5, y: 6.0, z: 4.0, yaw: 0.0, fov: 1.9}
-  - {name: D, x: 5.5, y: 7.5, z: 4.0, yaw: 1.5708, fov: 1.9}
+  - {name: D, x: 3.2, y: 7.5, z: 4.5, yaw: 1.5708, fov: 1.9}    # west and high: sees down the west corridor past the rooms' walls and still meets C
   - {name: E, x: 16.8, y: 4.5, z: 4.0, yaw: 0.0, fov: 1.9}
 robots:
   - name: r1
