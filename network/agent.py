@@ -21,6 +21,7 @@ import numpy as np
 from network.calls import WaveDetector
 from network.messages import Answer, Call, Guidance, Probe, Request, Route, Sighting
 from network.neighbourhood import NeighbourhoodConfig, NeighbourhoodMap
+from network.view_change import ViewChange
 from vision.markers.detector import MarkerDetector, RobotSighting
 from vision.markers.model import MarkerModel
 
@@ -53,6 +54,8 @@ class CameraAgent:
             if p != self.name:
                 self.nmap.know(p)
         self.waves = WaveDetector(cfg.width, cfg.height, cfg.neighbourhood.cell, cfg.wave_time)
+        self.view = ViewChange()
+        self.forgotten: list[float] = []  # when this camera found its view changed and forgot its cells
         self.pending: list[tuple[float, str, tuple[int, int]]] = []
         self.remote: dict[tuple[str, str], list[float]] = {}
         self.latest: dict[str, tuple[float, RobotSighting]] = {}
@@ -66,6 +69,8 @@ class CameraAgent:
     # -- frames --------------------------------------------------------------------------
     def on_frame(self, bgr: np.ndarray, t: float) -> list:
         out: list = []
+        if self.view.step(bgr):
+            self._forget(t)
         for s in self.detector.process(bgr, t):
             cell = self.nmap.cell_of(s.u, s.v)
             self.latest[s.robot] = (t, s)
@@ -79,6 +84,20 @@ class CameraAgent:
                 out.append(self._call(u, v, t))
         out.extend(self.tick(t))
         return out
+
+    def _forget(self, t: float) -> None:
+        """The view changed (the camera was moved): its cells see other floor, so what they learnt is void.
+
+        Every other camera goes back to the prior and is learnt again from
+        the sightings to come; the other cameras unlearn this one's old view
+        from the sightings it no longer shares, as for any change."""
+        peers = list(self.nmap.logodds)
+        self.nmap = NeighbourhoodMap(self.cfg.width, self.cfg.height, self.cfg.neighbourhood)
+        for p in peers:
+            self.nmap.know(p)
+        self.pending.clear()  # sightings in the old view's cells
+        self.forgotten.append(t)
+        log.warning("%s: the view changed at %.1f s (camera moved?): relearning its neighbourhood", self.name, t)
 
     def tick(self, t: float) -> list:
         """Timers: judge old sightings for the neighbourhood, close calls whose collection time is up."""
