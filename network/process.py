@@ -7,8 +7,9 @@ from). In simulation the world steps in lockstep: it publishes the state of
 step k, every live agent renders its view, handles its frame and what it
 has heard, and acknowledges k; only then does the world step again, so a run
 is bounded by the CPU, never by wall-clock sleeps. A camera killed by the
-world file exits; a partition drops what crosses it on receipt (both
-peers still run, neither hears the other). Agents with a real camera
+world file exits; a partition is real: the cameras of its group reopen
+their Zenoh sessions where no camera outside it can reach them (with a
+deployment's own Zenoh file it is emulated by dropping on receipt). Agents with a real camera
 (V4L2, RTSP) run free on their own capture clock.
 """
 
@@ -36,6 +37,11 @@ def _partitioned(spec, t: float, a: str, b: str) -> bool:
     return any(p.at <= t < p.until and ((a in p.group) != (b in p.group)) for p in spec.partitions)
 
 
+def _side(spec, t: float, camera: str) -> frozenset[int]:
+    """The partitions (by index) that hold `camera` in their group at t; empty: the main side."""
+    return frozenset(i for i, p in enumerate(spec.partitions) if p.at <= t < p.until and camera in p.group)
+
+
 def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0) -> int:
     from fakes.building.spec import load_building
     from network.agent import AgentConfig, CameraAgent
@@ -60,6 +66,12 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
     bus.subscribe_raw("sim/stop", lambda k, p: states.put(b"stop"))
     frames = sightings = 0
     heard: dict[str, int] = {}
+    across: dict[str, int] = {}  # messages heard from the other side of a partition while it lasted
+    cuts: list[dict] = []
+    # A partition is made real by reopening the Zenoh session (network/zenoh_bus.py); with a deployment's own
+    # Zenoh file the endpoints are the file's, so there it is emulated: what crosses it is dropped on receipt.
+    emulate = cfg.zenoh.config_file is not None
+    side: frozenset[int] = frozenset()
 
     def handle(t: float) -> None:
         nonlocal heard
@@ -68,8 +80,12 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
                 msg = bus.inbox.get_nowait()
             except queue.Empty:
                 return
-            if _partitioned(spec, t, msg.sender, camera):
+            if emulate and _partitioned(spec, t, msg.sender, camera):
                 continue
+            # sent from the other side while the cut lasted (the world's robots stay reachable from both sides:
+            # the world process hosts them and must reach every agent to step it)
+            if msg.sender in names and _partitioned(spec, msg.t, msg.sender, camera):
+                across[msg.sender] = across.get(msg.sender, 0) + 1
             heard[msg.sender] = heard.get(msg.sender, 0) + 1
             for reply in agent.on_message(msg, t):
                 bus.publish(reply)
@@ -93,6 +109,17 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
                 continue
             t = state["t"]
             handle(t)
+            # cut off one step early (before anyone publishes at a time inside the cut: the world sends the
+            # next state only after this agent's acknowledgement), rejoined at the first step after it
+            now_side = _side(spec, t + 1.0 / cfg.fps, camera) or _side(spec, t, camera)
+            if now_side != side and not emulate:
+                side = now_side
+                mates = [i for i, n in enumerate(names)
+                         if n != camera and (_side(spec, t + 1.0 / cfg.fps, n) or _side(spec, t, n)) == side]
+                reached = bus.reopen([*mates] if side else None)
+                cuts.append({"t": round(t, 2), "cut": bool(side), "with": [names[i] for i in mates] if side else
+                             [n for n in names if n != camera], "peers": reached})
+                log.info("%s: %s at %.1f s (%d peers)", camera, "cut off" if side else "rejoined", t, reached)
             if not state["cameras"].get(camera, {"alive": True})["alive"]:
                 log.warning("%s: killed at %.1f s", camera, t)
                 return 0
@@ -104,6 +131,7 @@ def run_agent(cfg: NetworkConfig, base: Path, camera: str, timeout: float = 60.0
             frames += 1
             bus.put_raw(f"sim/ack/{camera}", json.dumps({"k": state["k"]}).encode())
         report = {"camera": camera, "frames": frames, "sightings": sightings, "heard": heard,
+                  "heard_across_cut": across, "cuts": cuts,
                   "neighbours": agent.nmap.neighbours(), "rejected": bus.rejected,
                   "routes": {r: list(v.path) for r, v in agent.routes.items()}}
         bus.put_raw(f"sim/report/{camera}", json.dumps(report).encode())
