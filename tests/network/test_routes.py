@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from network.agent import AgentConfig, CameraAgent
 from network.bus import InProcessBus
 from network.messages import Request
@@ -69,3 +71,19 @@ def test_no_route_without_a_path_of_neighbours():
     see(agents["A"], "r1")
     assert call(bus, agents, "D") == []
     assert not robots["r1"].busy
+
+
+def test_guidance_stamped_by_another_clock_is_read_against_the_heading_at_receipt():
+    """A camera on another computer stamps its frames with its own clock: a time outside the robot's odometry
+    history must not pick the oldest heading it remembers (that would point the goal anywhere)."""
+    from network.messages import Guidance, Route
+    ra = RobotAgent("r1")
+    ra.on_message(Route("C", 0.0, "C-1", "r1", ("C",), 1.0, 1.0), 0.0)
+    for k in range(50):  # turning at 0.5 rad/s for 5 s
+        ra.odometry(100.0 + 0.1 * k, 0.05 * k)
+    ra.on_message(Guidance("C", 104.0, "r1", "C-1", 0, 0.3), 104.9)  # same clock: the heading at 104 s
+    assert ra.goal(104.9) == pytest.approx(0.05 * 40 + 0.3)
+    ra.on_message(Guidance("C", 1.7e9, "r1", "C-1", 0, 0.3), 104.9)  # wall-clock stamp: the newest heading
+    assert ra.goal(104.9) == pytest.approx(0.05 * 49 + 0.3)
+    ra.on_message(Guidance("C", 3.0, "r1", "C-1", 0, 0.3), 104.9)  # a clock far behind: the newest too
+    assert ra.goal(104.9) == pytest.approx(0.05 * 49 + 0.3)
