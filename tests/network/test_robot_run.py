@@ -124,7 +124,7 @@ def _travelled(cam: CeilingCamera) -> float:
     return math.dist((b.x, b.y), START)
 
 
-@pytest.mark.slow  # ~30 s of simulated Pioneer with two renderers (~40 s on 2 loaded cores)
+@pytest.mark.slow  # 30 s of simulated Pioneer and a ceiling camera (~6 s of wall time)
 def test_a_pioneer_on_its_byte_level_fake_is_guided_over_zenoh_to_the_call(tmp_path):
     cfg, net, spec, key = _setup(tmp_path, random.randrange(20000, 60000, 10))
     cam = CeilingCamera(net, spec, key)
