@@ -89,9 +89,12 @@ class _FakeKobuki:
 def _child(tmp_path: Path, port: str, mode: str) -> subprocess.Popen:
     script = tmp_path / "child.py"
     script.write_text(CHILD)
+    # A shell without job control starts background commands with SIGINT ignored, and Python then installs
+    # no KeyboardInterrupt handler in the child: give it the default disposition a terminal's process has.
     return subprocess.Popen([sys.executable, str(script), port, mode], cwd=REPO, stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(REPO)})
+                            env={**os.environ, "PYTHONPATH": str(REPO)},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 @pytest.mark.parametrize("mode", ["raise", "exit", "sigterm", "sigint"])
