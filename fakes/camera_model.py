@@ -225,8 +225,11 @@ class CameraModel:
     def blur_kernels(self, du: float, dv: float) -> tuple[np.ndarray, np.ndarray] | None:
         """Separable kernels (horizontal, vertical) for an image motion of (du, dv) px during the exposure."""
         s = self.spec.defocus
-        lx = abs(du) if self.spec.motion_blur else 0.0
-        ly = abs(dv) if self.spec.motion_blur else 0.0
+        # A target at the camera's own plane projects to no finite point (inf - inf is NaN): no streak can be
+        # drawn for it, and a streak longer than the picture smears nothing more than one as long as it.
+        cap = float(max(self.width, self.height))
+        lx = min(abs(du), cap) if self.spec.motion_blur and math.isfinite(du) else 0.0
+        ly = min(abs(dv), cap) if self.spec.motion_blur and math.isfinite(dv) else 0.0
         if s <= 0 and lx < 1.0 and ly < 1.0:
             return None
         return line_kernel(lx, s), line_kernel(ly, s)

@@ -221,3 +221,16 @@ def test_realistic_frames_are_deterministic_and_the_exposure_loop_advances_on_th
     c.render(0.0)
     c.render(0.3)  # drew two of the four frames: its loop is elsewhere
     assert c.camera.exposure != a.camera.exposure
+
+
+def test_a_streak_of_no_finite_length_is_no_streak_and_a_huge_one_is_cut_to_the_picture():
+    """A target at the camera's plane projects to inf - inf = NaN px of motion: that used to end the frame in
+    an IndexError from an empty kernel (random person worlds on the pwm config stopped part way)."""
+    w = _world({"motion_blur": True, "defocus": 0.0})
+    cm = Renderer(w, W, H, HFOV).camera
+    for bad in (math.nan, math.inf, -math.inf):
+        kx, ky = cm.blur_kernels(bad, 3.0)
+        assert np.isfinite(kx).all() and kx.sum() == pytest.approx(1.0) and len(kx) <= 3
+        assert np.count_nonzero(ky > 1e-3) in (3, 4)
+    kx, _ = cm.blur_kernels(1e9, 0.0)
+    assert len(kx) <= 2 * max(W, H) + 3  # not a billion taps
