@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from transitions import Machine
 
+from behaviours.decoys import DecoyMemory
 from behaviours.follow_config import FollowConfig
 from behaviours.pid import Pid
 from behaviours.shaping import Shaper
@@ -103,6 +104,10 @@ class FollowBehaviour(Behaviour):
         self._label: str | None = None  # the followed target's class: re-acquire only the same
         self._lost_side = 0.0  # +1 left, -1 right: where the target was heading when last seen
         self._lost_moving = False
+        self.decoys = DecoyMemory()  # still look-alikes seen while the target moved: never re-acquired
+        self._decoy_ids: set[int] = set()  # tracks seen where a decoy stands
+        self._declined: set[int] = set()  # tracks turned down in this state (another class, outside the gate)
+        self._looked_at: float | None = None  # when re-acquiring first faced where the target should be
         self._last_distance = math.inf  # m, the followed target's range when last seen
         self.drive_limits: DriveLimits | None = None
         self.chase_v = c.max_v
@@ -147,6 +152,8 @@ class FollowBehaviour(Behaviour):
             self._pan_cmd = self._tilt_cmd = None  # other states move the head themselves
         if self.state == "wait_on_obstacle":
             self._clear_since = None
+        self._looked_at = None
+        self._declined.clear()
         if self.state == "search":
             self._sweeps_empty, self._body_turn_left, self._sweep_pan = 0, 0.0, None
             self._sweep_dir = self._search_direction()
@@ -172,8 +179,14 @@ class FollowBehaviour(Behaviour):
         self._predicted = t if t is not None and t.predicted else None
         if t is not None and t.predicted:
             t = None
-        if t is not None and self.state in ("search", "reacquire") and not self._matches(t, state):
-            t = None  # not the target's model (or far from where it should be): clutter, a twin
+        if t is not None and self.state in ("search", "reacquire"):
+            why = self._mismatch(t, state)
+            if why is not None:  # not the target's model (or far from where it should be): clutter, a twin
+                if why == "decoy":
+                    self._decoy_ids.add(t.id)
+                elif why != "confidence":  # (a candidate's confidence may still rise)
+                    self._declined.add(t.id)
+                t = None
         self._target = t
         if t is not None:
             self._estimate_motion(percept.timestamp, t, state)
@@ -191,28 +204,63 @@ class FollowBehaviour(Behaviour):
                 # the smoothed track's range, not the last reading: a half-hidden target's range jumps
                 self._last_distance = math.hypot(self.track.x - state.pose.x, self.track.y - state.pose.y)
                 self._note_heading(state)
+                if self.state in ("centre", "follow") and self._moving():
+                    self._note_decoys(percept, t, state)
+
+    def _note_decoys(self, percept: Percept, t: TargetEstimate, state: BaseState) -> None:
+        """Other candidates of the target's class in a frame where the followed target moves."""
+        for o in percept.targets:
+            if o.id == t.id or o.predicted or o.distance is None or (t.label and o.label and o.label != t.label):
+                continue
+            ox, oy = self._world(o, state)
+            self.decoys.observe(o.id, ox, oy, o.distance, self.track.x, self.track.y, percept.timestamp)
+
+    @staticmethod
+    def _world(t: TargetEstimate, state: BaseState) -> tuple[float, float]:
+        a = state.pose.theta + t.bearing
+        d = t.distance or 0.0
+        return state.pose.x + d * math.cos(a), state.pose.y + d * math.sin(a)
+
+    @property
+    def declined_tracks(self) -> frozenset[int]:
+        """Track ids found not to be the target, for the perception's attention to pass over (the loop hands
+        them on): look-alikes standing where a decoy stood for good, the others until the state changes."""
+        return frozenset(self._decoy_ids | self._declined)
 
     def _matches(self, t: TargetEstimate, state: BaseState) -> bool:
-        """Whether a candidate seen while searching is the target: confident, same class, and (while
-        re-acquiring a track) near where the track says the target is."""
+        return self._mismatch(t, state) is None
+
+    def _mismatch(self, t: TargetEstimate, state: BaseState) -> str | None:
+        """Why a candidate seen while searching is not the target (None: it is): too little confidence,
+        another class, where a still look-alike stood, or (while re-acquiring a track) far from where the
+        track says the target is."""
         c = self.cfg
         if t.confidence < c.reacquire_confidence:
-            return False
+            return "confidence"
         if self._label is not None and t.label and t.label != self._label:
-            return False
+            return "class"
+        if t.distance is not None and self.decoys.decoys:
+            cx, cy = self._world(t, state)
+            if self.decoys.near(cx, cy, t.distance):
+                return "decoy"  # where a look-alike stood still while the target moved
         if self.state == "reacquire" and self.track.valid and t.distance is not None:
             lost_for = max(0.0, self._now - self._last_seen)
             p = self.track.predict(self._now, c.predict_time)
-            a = state.pose.theta + t.bearing
-            cx, cy = state.pose.x + t.distance * math.cos(a), state.pose.y + t.distance * math.sin(a)
-            # the range of a half-hidden target reads long: the gate grows with the range as well
-            gate = c.reacquire_gate + p.speed * lost_for + 0.3 * t.distance
-            if math.hypot(cx - p.x, cy - p.y) > gate:
-                return False
-        return True
+            cx, cy = self._world(t, state)
+            # Whichever way it turned since, the target is no farther from where it was last seen than its
+            # speed times the time lost (a disc round the last sighting: one round the prediction would
+            # reach twice as far ahead); the range of a half-hidden target reads long, so the gate grows
+            # with the range as well
+            gate = c.reacquire_gate + p.speed * lost_for + 0.2 * t.distance
+            if math.hypot(cx - self.track.x, cy - self.track.y) > gate:
+                return "gate"
+        return None
 
     def _note_heading(self, state: BaseState) -> None:
-        """Which side the target is moving toward, seen from the robot (for the search's first turn)."""
+        """Which side the target is moving toward, seen from the robot (for the search's first turn). A track
+        just restarted (a gap in the sightings) has no velocity yet: what was known before it stands."""
+        if self.track.samples < 3:
+            return
         p = self.track.predict(self._now, 0.0)
         self._lost_moving = p.speed > self.cfg.moving_speed
         rx, ry = p.x - state.pose.x, p.y - state.pose.y
@@ -221,7 +269,10 @@ class FollowBehaviour(Behaviour):
         self._lost_side = math.copysign(1.0, lateral) if abs(lateral) > self.cfg.moving_speed / 2 else 0.0
 
     def _search_direction(self) -> float:
-        """Start the search on the side the target was last moving toward; else where it was last seen."""
+        """Start the search on the side the target left the frame by (last seen beyond recentre_deg off
+        centre), else the side it was last moving toward; else where it was last seen."""
+        if abs(self._last_bearing) > math.radians(self.cfg.recentre_deg):
+            return 1.0 if self._last_bearing > 0 else -1.0
         if self._lost_side:
             return self._lost_side
         return 1.0 if self._last_bearing >= 0 else -1.0
@@ -349,14 +400,35 @@ class FollowBehaviour(Behaviour):
         if s == "reacquire":
             if self._chasing_track():
                 return self._predict_command(state, head, "re-acquiring")
-            if self._lost_moving and self.track.valid:  # past the prediction's horizon: look where it ended
-                b = self._track_bearing(state)
-            else:
-                b = self._predicted.bearing if self._predicted is not None else self.predicted_bearing()
-            w = math.copysign(min(self.cfg.reacquire_rate, abs(b) * self.cfg.turn.kp), b) if abs(b) > 0.02 else 0.0
-            pan = self._head_hold(head)
-            return Command(0.0, w, pan=pan, reason=f"looking where the target should be ({math.degrees(b):+.0f} deg)")
+            return self._look_command(state, head)
         return self._track_command(state, head)
+
+    def _look_command(self, state: BaseState, head: PanTiltState | None) -> Command:
+        """Re-acquiring past the prediction's horizon (or for a target lost standing): turn toward where the
+        target should be. A target lost while moving that is not there once the body faces that way (or
+        that was lost close by, where no bearing means much) has gone on: sweep toward the side it was
+        going, at the body's top turn rate, rather than stare at empty floor until the search starts."""
+        c = self.cfg
+        if self._lost_moving and self.track.valid:  # past the prediction's horizon: look where it ended
+            b = self._track_bearing(state)
+        else:
+            b = self._predicted.bearing if self._predicted is not None else self.predicted_bearing()
+        pan = self._head_hold(head)
+        if self._lost_moving or self._last_distance < c.close_loss * c.distance:
+            close = self._last_distance < c.close_loss * c.distance
+            if self._looked_at is None and (close or abs(b) <= math.radians(c.centre_tolerance_deg)):
+                self._looked_at = self._now
+            if self._looked_at is not None and self._now - self._looked_at >= (0.0 if close else c.reacquire_look):
+                cand = self._predicted
+                if cand is not None and abs(cand.bearing) < math.pi / 2:  # a candidate the tracker does not trust yet
+                    w = math.copysign(min(c.max_w, abs(cand.bearing) * c.turn.kp), cand.bearing)
+                    return Command(0.0, w, pan=pan, reason=f"re-acquiring: turning toward a candidate "
+                                                           f"({math.degrees(cand.bearing):+.0f} deg)")
+                side = self._search_direction()
+                return Command(0.0, side * c.max_w, pan=pan, reason="re-acquiring: not where it should be, "
+                                                                    f"sweeping {'left' if side > 0 else 'right'}")
+        w = math.copysign(min(c.reacquire_rate, abs(b) * c.turn.kp), b) if abs(b) > 0.02 else 0.0
+        return Command(0.0, w, pan=pan, reason=f"looking where the target should be ({math.degrees(b):+.0f} deg)")
 
     def _track_command(self, state: BaseState, head: PanTiltState | None) -> Command:
         c, t, now = self.cfg, self._target, self._now
@@ -479,7 +551,7 @@ class FollowBehaviour(Behaviour):
         if self._last_distance < c.close_loss * c.distance:
             # lost close by: under the camera or passing beside it, where the bearing of a point this near
             # means little; back off to widen the view and turn hard toward the side it was going
-            side = self._lost_side or (1.0 if self._last_bearing >= 0 else -1.0)
+            side = self._search_direction()
             w = side * c.max_w
             return Command(-self._reverse_cap(-c.distance, state), w, pan=pan,
                            reason=f"{why}: lost close by, backing off and turning {'left' if side > 0 else 'right'}")

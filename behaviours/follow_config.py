@@ -81,6 +81,9 @@ class FollowConfig:
     close_loss: float = spec(0.6, ge=0.0, le=1.0, doc="a moving target lost nearer than this share of the set "
                              "distance (under or beside the camera) is looked for by backing off and turning hard "
                              "toward the side it was going, not by its track's bearing")
+    reacquire_look: float = spec(0.5, ge=0.0, le=30.0, unit="s", doc="re-acquiring a target lost while moving, past "
+                                 "predict_time: once the body faces where the target should be and it is not there "
+                                 "after this long, turn on at max_w toward the side it was going")
     moving_speed: float = spec(0.1, ge=0.0, le=5.0, unit="m/s", doc="the target counts as moving above this speed")
     reacquire_confidence: float = spec(0.3, ge=0.0, le=1.0, doc="search and re-acquire take only a candidate with "
                                        "at least this confidence (its match to the target's model)")

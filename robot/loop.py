@@ -285,6 +285,10 @@ class Loop:
         self._last_state = state
         head = self.pantilt.position() if self.pantilt is not None else None
         command = self.behaviour.step(percept, state, now, head)
+        declined = getattr(self.behaviour, "declined_tracks", None)
+        decline = getattr(self.perception, "decline", None)
+        if declined is not None and decline is not None:  # look-alikes the behaviour turned down: for the next frame
+            decline(declined)
         if not (math.isfinite(command.v) and math.isfinite(command.w)):
             raise NonFiniteCommand(f"behaviour returned a non-finite command {command}")
         held, late = self._send(now, frame, state, command)

@@ -2,7 +2,8 @@
 
 Seed 004 adds a persistence interval: a candidate is trusted (reported and
 eligible) only after it has been tracked for a minimum time, so reflections
-and single-frame noise never steer the robot. Once a target is followed it
+and single-frame noise never steer the robot. A track the consumer declined (`declined`: the
+behaviour found it is a look-alike, not the target) is never chosen. Once a target is followed it
 stays followed while its tracker lives, unless a rival beats it on the
 criterion by `switch_margin` (hysteresis: two near-equal blobs do not make
 the camera flick between them). While the followed target is hidden inside
@@ -31,6 +32,10 @@ class Attention:
         self.target = target
         self.followed: int | None = None
         self.last_position: tuple[float, float] | None = None
+        # tracks the consumer (the follow behaviour) has found not to be the target (a still look-alike
+        # where the moving target was not): never chosen while another trusted candidate exists, and never
+        # followed on alone, so the target seen beside one is followed, not the twin
+        self.declined: frozenset[int] = frozenset()
 
     def trusted(self, track: Track, t: float) -> bool:
         """Past the persistence interval, and moving (or still) as the target definition asks."""
@@ -61,7 +66,7 @@ class Attention:
 
     def choose(self, tracks: Sequence[Track], t: float) -> int | None:
         """The id of the track to follow, or None when no trusted candidate exists."""
-        eligible = [tr for tr in tracks if self.trusted(tr, t)]
+        eligible = [tr for tr in tracks if self.trusted(tr, t) and tr.id not in self.declined]
         if not eligible:
             if self.followed is not None:
                 log.debug("attention: no trusted candidate, followed %s dropped", self.followed)

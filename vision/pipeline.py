@@ -146,6 +146,11 @@ class Pipeline:
         self._model_id = None
         self._model_step = None
 
+    def decline(self, track_ids: frozenset[int]) -> None:
+        """The tracks the consumer found not to be the target: attention follows none of them from the next
+        frame on (see vision.attention)."""
+        self.attention.declined = frozenset(track_ids)
+
     def reset(self) -> None:
         """Forget every tracker (e.g. after the camera was moved by hand)."""
         self.tracks.clear()

@@ -168,3 +168,16 @@ def test_same_seed_same_trajectory_to_the_bit(tmp_path: Path) -> None:
     assert a == b  # exact float equality: bit-identical
     moved = math.hypot(a[-1][0] - a[0][0], a[-1][1] - a[0][1]) + abs(a[-1][2] - a[0][2])
     assert moved > 0.05  # the robot actually did something
+
+
+def test_the_tracks_the_behaviour_declines_reach_the_perceptions_attention(tmp_path: Path) -> None:
+    # the behaviour's look-alikes (behaviours.decoys) are handed to the pipeline each tick, so attention
+    # follows another candidate from the next frame on
+    robot = _robot(tmp_path)
+    with robot:
+        loop = robot.make_loop()
+        _run(robot, loop, 0.5)
+        assert loop.perception.attention.declined == frozenset()
+        robot.behaviour._decoy_ids.add(41)
+        _run(robot, loop, 0.2)
+        assert loop.perception.attention.declined == frozenset({41})

@@ -81,3 +81,14 @@ def test_followed_target_hidden_in_a_merged_blob_is_never_swapped(criterion):
     ball.search.found(ball.box)
     if criterion != "closest":
         assert a.choose([ball, twin], 0.2) == 2  # seen again on its own: the criterion decides as before
+
+
+def test_a_declined_track_is_never_chosen_even_while_followed():
+    # the consumer (the follow behaviour) found track 2 a still look-alike: the other candidate is
+    # followed, though smaller; and alone, the declined one is not followed at all
+    a = att("largest")
+    t1, t2 = tr(1, 50, 50, 100), tr(2, 200, 50, 900)
+    assert a.choose([t1, t2], 0.0) == 2
+    a.declined = frozenset({2})
+    assert a.choose([t1, t2], 0.1) == 1
+    assert a.choose([t2], 0.2) is None
