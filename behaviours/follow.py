@@ -107,6 +107,7 @@ class FollowBehaviour(Behaviour):
         self.decoys = DecoyMemory()  # still look-alikes seen while the target moved: never re-acquired
         self._decoy_ids: set[int] = set()  # tracks seen where a decoy stands
         self._declined: set[int] = set()  # tracks turned down in this state (another class, outside the gate)
+        self._swept = 0.0  # rad the re-acquire sweep has turned
         self._looked_at: float | None = None  # when re-acquiring first faced where the target should be
         self._last_distance = math.inf  # m, the followed target's range when last seen
         self.drive_limits: DriveLimits | None = None
@@ -153,6 +154,7 @@ class FollowBehaviour(Behaviour):
         if self.state == "wait_on_obstacle":
             self._clear_since = None
         self._looked_at = None
+        self._swept = 0.0
         self._declined.clear()
         if self.state == "search":
             self._sweeps_empty, self._body_turn_left, self._sweep_pan = 0, 0.0, None
@@ -383,8 +385,11 @@ class FollowBehaviour(Behaviour):
             self._fire("target_found", f"target at {math.degrees(self._target.bearing):+.1f} deg")
         elif s in ("centre", "follow") and not seen and lost_for > c.lost_after:
             self._fire("target_lost", f"not seen for {lost_for:.2f} s")
-        elif s == "reacquire" and lost_for > c.reacquire_time:
-            self._fire("give_up", f"not found within {c.reacquire_time:.1f} s")
+        elif s == "reacquire" and lost_for > c.reacquire_time and (
+                not 0.0 < self._swept < 2.0 * math.pi or lost_for > c.reacquire_time + 2.0 * math.pi / c.max_w + 1.0):
+            # a sweep once begun goes on round once: a target circling the robot is not outrun by the
+            # search's slower turn in the same direction
+            self._fire("give_up", f"not found within {max(c.reacquire_time, lost_for):.1f} s")
         s = self.state
         if s == "centre" and seen and self.is_centred():
             self._fire("centred", f"bearing {math.degrees(self._target.bearing):+.1f} deg within tolerance")
@@ -425,6 +430,7 @@ class FollowBehaviour(Behaviour):
                     return Command(0.0, w, pan=pan, reason=f"re-acquiring: turning toward a candidate "
                                                            f"({math.degrees(cand.bearing):+.0f} deg)")
                 side = self._search_direction()
+                self._swept += abs(self.w_shaper.value) / self.rate
                 return Command(0.0, side * c.max_w, pan=pan, reason="re-acquiring: not where it should be, "
                                                                     f"sweeping {'left' if side > 0 else 'right'}")
         w = math.copysign(min(c.reacquire_rate, abs(b) * c.turn.kp), b) if abs(b) > 0.02 else 0.0

@@ -152,3 +152,19 @@ def test_decoy_memory_forgets_a_candidate_that_moves() -> None:
     for k in range(40):  # and of a twin standing still (its range noisy by a few cm)
         m.observe(4, 2.0 + 0.03 * (-1) ** k, 1.0, 2.0, 5.0, 5.0, 0.05 * k)
     assert m.near(2.1, 1.0, 1.0) and not m.near(3.0, 1.0, 1.0)
+
+
+def test_a_sweep_once_begun_goes_round_once_before_the_search() -> None:
+    # reacquire_time runs out mid-sweep: the sweep (1.2 rad/s) goes on round, then the search (0.62 rad/s)
+    r = Run(FollowConfig(max_v=0.3, predict_time=0.5, reacquire_time=1.5, reacquire_look=0.0))
+    r.go(2.0, crossing)
+    b = r.b
+    r.go(0.3, None)
+    b.track.x, b.track.y, b.track.vx, b.track.vy = 2.0, 0.0, 0.0, 0.0  # the prediction straight ahead
+    states = []
+    for _ in range(int(8.0 * RATE)):
+        r.go(1.0 / RATE, None)
+        states.append((r.t, r.b.state, r.cmd.w))
+    sweeping = [t for t, s, w in states if s == "reacquire"]
+    assert sweeping[-1] > 2.0 + 4.5  # past reacquire_time, for about one turn at max_w (5.2 s)
+    assert states[-1][1] == "search" and 0.5 < states[-1][2] < 0.7
