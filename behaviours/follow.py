@@ -105,8 +105,8 @@ class FollowBehaviour(Behaviour):
         self._lost_side = 0.0  # +1 left, -1 right: where the target was heading when last seen
         self._lost_moving = False
         self.decoys = DecoyMemory()  # still look-alikes seen while the target moved: never re-acquired
-        self._decoy_ids: set[int] = set()  # tracks seen where a decoy stands
-        self._declined: set[int] = set()  # tracks turned down in this state (another class, outside the gate)
+        # tracks turned down this tick (another class, where a decoy stands, outside the gate), for attention
+        self._declined: frozenset[int] = frozenset()
         self._swept = 0.0  # rad the re-acquire sweep has turned
         self._looked_at: float | None = None  # when re-acquiring first faced where the target should be
         self._last_distance = math.inf  # m, the followed target's range when last seen
@@ -155,7 +155,6 @@ class FollowBehaviour(Behaviour):
             self._clear_since = None
         self._looked_at = None
         self._swept = 0.0
-        self._declined.clear()
         if self.state == "search":
             self._sweeps_empty, self._body_turn_left, self._sweep_pan = 0, 0.0, None
             self._sweep_dir = self._search_direction()
@@ -181,14 +180,14 @@ class FollowBehaviour(Behaviour):
         self._predicted = t if t is not None and t.predicted else None
         if t is not None and t.predicted:
             t = None
-        if t is not None and self.state in ("search", "reacquire"):
-            why = self._mismatch(t, state)
-            if why is not None:  # not the target's model (or far from where it should be): clutter, a twin
-                if why == "decoy":
-                    self._decoy_ids.add(t.id)
-                elif why != "confidence":  # (a candidate's confidence may still rise)
-                    self._declined.add(t.id)
-                t = None
+        self._declined = frozenset()
+        if percept is not None and self.state in ("search", "reacquire"):
+            # every candidate, not only the one attention follows: attention then passes over the ones
+            # turned down, from the next frame on, for as long as they are (a confidence may still rise)
+            self._declined = frozenset(o.id for o in percept.targets if not o.predicted
+                                       and self._mismatch(o, state) not in (None, "confidence"))
+        if t is not None and self.state in ("search", "reacquire") and not self._matches(t, state):
+            t = None  # not the target's model (or far from where it should be): clutter, a twin
         self._target = t
         if t is not None:
             self._estimate_motion(percept.timestamp, t, state)
@@ -225,9 +224,9 @@ class FollowBehaviour(Behaviour):
 
     @property
     def declined_tracks(self) -> frozenset[int]:
-        """Track ids found not to be the target, for the perception's attention to pass over (the loop hands
-        them on): look-alikes standing where a decoy stood for good, the others until the state changes."""
-        return frozenset(self._decoy_ids | self._declined)
+        """Track ids found not to be the target in this tick's percept, for the perception's attention to
+        pass over (the loop hands them on): searching and re-acquiring only, never while following."""
+        return self._declined
 
     def _matches(self, t: TargetEstimate, state: BaseState) -> bool:
         return self._mismatch(t, state) is None

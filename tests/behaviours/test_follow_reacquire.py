@@ -134,14 +134,17 @@ def test_the_reacquire_gate_is_a_disc_round_the_last_sighting() -> None:
     assert r.b.state in ("centre", "follow")
 
 
-def test_declined_for_the_gate_is_forgotten_when_the_search_starts() -> None:
-    r = Run(FollowConfig(max_v=0.3, reacquire_time=1.0, predict_time=0.5))
+def test_declined_for_the_gate_only_while_the_gate_applies() -> None:
+    # outside the gate while re-acquiring; once the search starts (no gate) the same track is taken
+    r = Run(FollowConfig(max_v=0.3, reacquire_time=1.0, predict_time=0.5, reacquire_look=30.0))
     r.go(2.0, crossing)
     r.go(0.5, None)
     r.go(0.1, seen(2.0, 3.5, tid=5))
-    assert 5 in r.b.declined_tracks
+    assert r.b.state == "reacquire" and 5 in r.b.declined_tracks
     r.go(1.0, None)
-    assert r.b.state == "search" and 5 not in r.b.declined_tracks
+    assert r.b.state == "search" and not r.b.declined_tracks
+    r.go(0.1, seen(2.0, 3.5, tid=5))
+    assert r.b.state in ("centre", "follow")
 
 
 def test_decoy_memory_forgets_a_candidate_that_moves() -> None:

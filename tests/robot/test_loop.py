@@ -178,6 +178,9 @@ def test_the_tracks_the_behaviour_declines_reach_the_perceptions_attention(tmp_p
         loop = robot.make_loop()
         _run(robot, loop, 0.5)
         assert loop.perception.attention.declined == frozenset()
-        robot.behaviour._decoy_ids.add(41)
+        class Declining(type(robot.behaviour)):  # type: ignore[misc]
+            declined_tracks = property(lambda self: frozenset({41}))
+
+        robot.behaviour.__class__ = Declining
         _run(robot, loop, 0.2)
         assert loop.perception.attention.declined == frozenset({41})
