@@ -254,13 +254,14 @@ class CameraModel:
 
     def quantise(self, img: np.ndarray, noise_offset: int | None, sigma_table: np.ndarray | None) -> np.ndarray:
         """Add the sensor noise for each pixel's level (`sigma_table`, at the frame's gain), round to uint8,
-        compress."""
+        compress. `img` is float32 (0..255) or already uint8 (the renderer's frame after its exposure)."""
+        levels = img if img.dtype == np.uint8 else None
         if noise_offset is not None and self.noise_bank is not None and sigma_table is not None:
-            sigma = cv2.LUT(cv2.convertScaleAbs(img), sigma_table)
+            sigma = cv2.LUT(levels if levels is not None else cv2.convertScaleAbs(img), sigma_table)
             n = self.noise_bank[noise_offset:noise_offset + img.size].reshape(img.shape)
             out = cv2.add(img, cv2.multiply(sigma, n, dst=sigma), dtype=cv2.CV_8U)
         else:
-            out = cv2.convertScaleAbs(img)  # img >= 0: rounds and saturates to uint8
+            out = levels if levels is not None else cv2.convertScaleAbs(img)  # img >= 0: rounds, saturates
         q = self.spec.jpeg_quality
         if q > 0:
             ok, buf = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, int(q)])

@@ -31,7 +31,8 @@ from fakes.world import CameraPose, SimTarget, World
 from fakes.world_file import ObstacleSpec, OccluderSpec
 
 from fakes.frame_truth import FrameTruth, TargetPixels, frame_truth
-from fakes.room_surfaces import LIGHT, background_palette, bgr, room_surfaces
+from fakes.room_planes import draw_room, exit_depth, room_faces
+from fakes.room_surfaces import LIGHT, bgr
 from fakes.scene_objects import static_objects, target_objects
 from fakes.screen_bounds import corners, hull_box, screen_box
 
@@ -107,6 +108,8 @@ class Renderer:
         self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
         self.camera = CameraModel(world.spec, self.width, self.height, world.noise_rng)
+        vig = self.camera.vignette
+        self._vignette3 = None if vig is None else np.ascontiguousarray(np.repeat(vig[:, :, None], 3, axis=2))
         self._prev_capture: tuple[float, CameraPose] | None = None
 
     @property
@@ -178,12 +181,12 @@ class Renderer:
         dz[:] = b[:, None] * np.float32(down[2]) + np.float32(fwd[2])
         o = (cam.x, cam.y, cam.z)
 
-        zbuf, ids, shade, palette = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
+        img8, zbuf, ids, colours = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
         target_ids: dict[int, tuple[int, int, int, int, int, int]] = {}  # target idx -> id, box, silhouette
         highlights: list[tuple[tuple[slice, slice], int, np.ndarray]] = []
         for obj in target_objects(scene):
             gloss = scene.targets[obj[3]].spec.gloss if obj[3] >= 0 and obj[0] == "sphere" else 0.0
-            drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, shade, palette,
+            drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, img8, colours,
                                gloss, highlights)
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
@@ -191,29 +194,36 @@ class Renderer:
         cm = self.camera
         t_exp, _gain = cm.exposure_split()
         sigma_table = cm.sigma_table() if cm.noise_bank is not None else None
-        gains = cm.channel_gains()
         light = np.float32(scene.light_gain)
-        if cm.vignette is not None:
-            gain_map = cv2.multiply(shade, cm.vignette, dst=B["gain"], scale=float(light))
+        gains = cm.channel_gains() * float(light)  # BGR: light level and colour, exposure, white balance
+        scale = (float(gains[0]), float(gains[1]), float(gains[2]), 0.0)
+        img = B["img"]
+        if self._vignette3 is not None:
+            cv2.multiply(img8, self._vignette3, dst=img, dtype=cv2.CV_32F)
+            cv2.multiply(img, scale, dst=img)
         else:
-            gain_map = np.multiply(shade, light, out=B["gain"])
-        img = self._composite(palette, ids, gain_map, B, gains)
+            cv2.multiply(img8, scale, dst=img, dtype=cv2.CV_32F)
         for sub, oid, spec_ in highlights:  # white light off a glossy ball, after any nearer object is drawn
             keep = ids[sub] == oid
             if keep.any():
                 region = img[sub]
                 vig = cm.vignette[sub] if cm.vignette is not None else np.float32(1.0)
-                lift = (spec_ * keep * vig * light * np.float32(255.0))[:, :, None] * gains.astype(np.float32)
+                lift = (spec_ * keep * vig * light * np.float32(255.0))[:, :, None] * (gains / float(light)).astype(
+                    np.float32)
                 np.add(region, lift, out=region)
         cm.meter(img, scene.time)
-        img = self._blur(img, scene, cam, intr, t_exp, ids, target_ids)
+        frame = cv2.convertScaleAbs(img, dst=B["frame8"])  # rounded and saturated: the rest runs on bytes
+        frame = self._blur(frame, scene, cam, intr, t_exp, ids, target_ids)
         if cm.lens.active:
-            img = cm.distort_image(img, intr)
+            frame = cm.distort_image(frame, intr)
             if self.depth:
                 zbuf = cm.distort_image(zbuf, intr, cv2.INTER_NEAREST)
-        for effect in self.effects:
-            img = effect(img, scene)
-        out = cm.quantise(img, scene.noise_offset if sigma_table is not None else None, sigma_table)
+        if self.effects:  # the effects' contract: a float32 frame
+            fimg = frame.astype(np.float32)
+            for effect in self.effects:
+                fimg = effect(fimg, scene)
+            frame = fimg
+        out = cm.quantise(frame, scene.noise_offset if sigma_table is not None else None, sigma_table)
         distort = (lambda u, v: cm.lens.distort(u, v, intr)) if cm.lens.active else None
         truth = frame_truth(scene, fwd, right, down, intr, ids, target_ids, distort)
         return out, zbuf, truth
@@ -252,35 +262,11 @@ class Renderer:
             mask = (ids[sub] == oid).astype(np.float32)
             if not mask.any():
                 continue
-            fg = cv2.sepFilter2D(img[sub] * mask[:, :, None], -1, kt[0], kt[1], borderType=cv2.BORDER_REPLICATE)
+            fg = cv2.sepFilter2D(img[sub].astype(np.float32) * mask[:, :, None], -1, kt[0], kt[1],
+                                 borderType=cv2.BORDER_REPLICATE)
             alpha = cv2.sepFilter2D(mask, -1, kt[0], kt[1], borderType=cv2.BORDER_REPLICATE)
-            out[sub] = fg + (1.0 - alpha)[:, :, None] * out[sub]
+            out[sub] = cv2.convertScaleAbs(fg + (1.0 - alpha)[:, :, None] * out[sub])
         return out
-
-    @staticmethod
-    def _composite(palette, ids: np.ndarray, gain: np.ndarray, B: dict[str, np.ndarray],
-                   channel_gains: np.ndarray | None = None) -> np.ndarray:
-        """palette[ids] * gain per pixel and channel (float32 BGR): one 256-entry table per channel.
-
-        cv2.LUT gathers a channel several times faster than numpy's take of palette rows, and each
-        product is the same float32 multiplication, so the frame is the same to the bit.
-        `channel_gains` (BGR: light colour, exposure, white balance) scale the palette first.
-        """
-        pal = np.asarray(palette, np.float32)
-        if channel_gains is not None:
-            pal = pal * np.asarray(channel_gains, np.float32)[None, :]
-        if len(pal) > 256:  # more objects than a table holds: the general gather
-            img = np.take(pal, ids, axis=0, out=B["img"])
-            return cv2.multiply(img, cv2.merge([gain, gain, gain], B["gain3"]), dst=img)
-        ids8 = B["ids8"]
-        np.copyto(ids8, ids, casting="unsafe")  # ids < 256 here
-        lut = B["lut"]
-        chans = (B["ch0"], B["ch1"], B["ch2"])
-        for c, ch in enumerate(chans):
-            lut[:len(pal)] = pal[:, c]
-            cv2.LUT(ids8, lut, dst=ch)
-            cv2.multiply(ch, gain, dst=ch)
-        return cv2.merge(chans, B["img"])
 
     def _static_layer(self, scene: Scene, o, rays, axes, intr):
         """Room plus obstacles, occluders and distractors: redrawn only when the camera or the set changes.
@@ -291,21 +277,31 @@ class Renderer:
         key = (cam, round(float(scene.zoom), 4),
                tuple(i for i, ob in enumerate(w.spec.obstacles) if ob in scene.obstacles),
                tuple(i for i, oc in enumerate(w.spec.occluders) if oc in scene.occluders))
+        B = self._buffers((self.height, self.width))
         if self._static is None or self._static[0] != key:
-            palette = background_palette(w.spec)
-            zbuf, ids, shade = room_surfaces(w.spec, self._buffers((self.height, self.width)), o, *rays, seed=w.seed)
+            img8, ids, zbuf = B["static8"], B["static_ids"], B["static_z"]
+            fwd, right, down = axes
+            draw_room(room_faces(w.spec, w.seed), o, fwd, right, down, intr, img8, B["face_ids"], B["tmp8"])
+            ids.fill(0)
+            if self.depth:
+                np.copyto(zbuf, exit_depth(w.spec.room, o, *rays))
+            else:  # nobody reads it: the room's depth is worked out only where an object is drawn (`_draw`)
+                zbuf.fill(np.inf)
+            colours: list[tuple[float, float, float]] = []
             for obj in static_objects(scene, w.spec):
-                self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette)
-            self._static = (key, zbuf, ids, shade, palette)
-        _, zbuf, ids, shade, palette = self._static
-        B = self._buffers(ids.shape)
+                self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, img8, colours)
+            self._static = (key, img8, zbuf, ids, colours)
+        _, img8, zbuf, ids, colours = self._static
+        np.copyto(B["frame_img8"], img8)
         np.copyto(B["frame_ids"], ids)
-        np.copyto(B["frame_shade"], shade)
-        return zbuf.copy(), B["frame_ids"], B["frame_shade"], list(palette)
+        return B["frame_img8"], zbuf.copy(), B["frame_ids"], list(colours)
 
-    def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, shade, palette, gloss: float = 0.0,
+    def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, img8, colours, gloss: float = 0.0,
               highlights: list | None = None):
         """Z-buffer one primitive into the buffers inside its screen box; (id, box, silhouette pixels) or None.
+
+        Its pixels get its colour (BGR, appended to `colours`; its id is the row number from 1, 0 is the
+        room) times its Lambert shade, rounded into `img8`.
 
         A glossy primitive (`gloss` > 0) also appends (sub-box, id, specular term) to `highlights`:
         Blinn-Phong, the half-vector between the light and the view direction (exponent `_SHININESS`).
@@ -323,17 +319,26 @@ class Renderer:
         sub = (slice(y0, y1), slice(x0, x1))
         dx, dy, dz = rays
         t, nx, ny, nz = getattr(shapes, kind)(o, dx[sub], dy[sub], dz[sub], *params)
-        hit = t < zbuf[sub]
-        oid = len(palette)
-        palette.append(bgr(colour))
+        zs = zbuf[sub]
+        room = self.world.spec.room
+        if not self.depth and not (radius <= centre[0] <= room.width - radius
+                                   and radius <= centre[1] <= room.depth - radius
+                                   and radius <= centre[2] <= room.wall_height - radius):
+            # reaching through a wall, floor or ceiling: the room's own depth behind it, here only
+            np.minimum(zs, exit_depth(room, o, dx[sub], dy[sub], dz[sub]), out=zs)
+        hit = t < zs
+        colours.append(bgr(colour))
+        oid = len(colours)
         silhouette = int(np.count_nonzero(np.isfinite(t)))
         if hit.any():
             amb = self.world.spec.lighting.ambient
             with np.errstate(invalid="ignore"):  # normals off the shape may be NaN; only hits are kept
                 lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * LIGHT[0] + ny * LIGHT[1] + nz * LIGHT[2]))
-            np.copyto(zbuf[sub], t, where=hit)  # in place, through the views
+                lam = np.where(hit, lam, 0.0).astype(np.float32)
+            np.copyto(zs, t, where=hit)  # in place, through the views
             np.copyto(ids[sub], np.int16(oid), where=hit)
-            np.copyto(shade[sub], lam, where=hit, casting="same_kind")
+            pix = cv2.convertScaleAbs(lam[:, :, None] * np.asarray(colours[-1], np.float32))
+            np.copyto(img8[sub], pix, where=hit[:, :, None])
             if gloss > 0 and highlights is not None:
                 sx, sy, sz = dx[sub], dy[sub], dz[sub]
                 inv = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)  # the view direction is -ray
@@ -362,20 +367,11 @@ class Renderer:
         """
         buf = self._work.get(shape)
         if buf is None:
-            f32 = ("ix", "iy", "tx", "ty", "tz", "dz2", "txy", "t", "hx", "hy", "hz", "tmp", "dx", "dy", "dz", "gain",
-                   "frame_shade", "tex")
-            buf = {k: np.empty(shape, np.float32) for k in f32}
-            buf.update({k: np.empty(shape, np.int16) for k in ("wall_x", "walls", "flat")})
-            buf.update({k: np.empty(shape, np.int32) for k in ("i1", "i2")})
-            buf.update({k: np.empty(shape, bool) for k in ("on_z", "on_x", "b1")})
-            buf.update({k: np.empty(shape, np.int8) for k in ("code", "c1")})
-            buf["shade"] = np.empty(shape, np.float32)
-            buf["frame_ids"] = np.empty(shape, np.int16)
+            buf = {k: np.empty(shape, np.float32) for k in ("dx", "dy", "dz", "static_z")}
+            buf.update({k: np.empty(shape, np.int16) for k in ("static_ids", "frame_ids")})
+            buf.update({k: np.empty(shape + (3,), np.uint8) for k in ("static8", "frame_img8", "tmp8", "frame8")})
+            buf["face_ids"] = np.empty(shape, np.uint8)
             buf["img"] = np.empty(shape + (3,), np.float32)
-            buf["gain3"] = np.empty(shape + (3,), np.float32)
-            buf.update({k: np.empty(shape, np.float32) for k in ("ch0", "ch1", "ch2")})
-            buf["ids8"] = np.empty(shape, np.uint8)
-            buf["lut"] = np.zeros(256, np.float32)
             self._work = {shape: buf}
         return buf
 

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
+import cv2
 import numpy as np
 
 from core.clock import Clock, SimClock
@@ -266,6 +267,11 @@ class SimCamera(FrameSource):
         return self._renderer
 
     def _open(self) -> None:
+        # One OpenCV thread in a simulated run: the lockstep loop is one thread by design (a run is meant to
+        # take one core; `robot scenarios` runs one world per core), and on 320 x 240 frames OpenCV's pool
+        # costs more CPU in hand-offs than it saves (bench_sim.py, simulated s per CPU s: 5.2-6.1x with its
+        # two threads, 6.8-7.2x with one, docs/readme/performance.md). Process-wide: perception's calls too.
+        cv2.setNumThreads(1)
         self._renderer = Renderer(self.world, self._size[0], self._size[1], self._hfov, self._zoom_ratio,
                                   depth=self._depth)
 

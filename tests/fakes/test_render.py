@@ -284,16 +284,69 @@ def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_a
     assert truth.target("ball").pixels > 0
 
 
-@pytest.mark.parametrize("rows", [12, 256, 300])  # table lookups up to 256 palette rows, a gather beyond
-def test_compositing_is_palette_row_times_gain_exactly(rows):
-    rng = np.random.default_rng(rows)
-    palette = [tuple(float(v) for v in rng.uniform(0, 255, 3)) for _ in range(rows)]
-    ids = rng.integers(0, rows, (30, 40)).astype(np.int16)
-    gain = rng.uniform(0.2, 1.5, (30, 40)).astype(np.float32)
-    r = Renderer(_world(), 40, 30, HFOV)
-    got = r._composite(palette, ids, gain, r._buffers((30, 40)))
-    want = np.asarray(palette, np.float32)[ids] * gain[:, :, None]
-    assert got.dtype == np.float32 and np.array_equal(got, want)
+def _pose_rays(x, y, z, yaw, pitch, w, h, hfov, margin=0):
+    """Intrinsics, camera axes and pixel rays (optical-axis component 1), `margin` px beyond the frame too."""
+    k = Intrinsics.from_fov(w, h, hfov)
+    cy_, sy_, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    fwd, right, down = (cp * cy_, cp * sy_, sp), (sy_, -cy_, 0.0), (sp * cy_, sp * sy_, -cp)
+    a = ((np.arange(-margin, w + margin) - k.cx) / k.fx)[None, :]
+    b = ((np.arange(-margin, h + margin) - k.cy) / k.fy)[:, None]
+    rays = [(a * right[i] + b * down[i] + fwd[i]).astype(np.float32) for i in range(3)]
+    return k, (fwd, right, down), rays
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.05, 7.95), st.floats(0.05, 5.95), st.floats(0.05, 2.45), st.floats(-math.pi, math.pi),
+       st.floats(-1.4, 1.4), st.sampled_from([(320, 240, 1.05), (161, 121, 0.6), (64, 48, 2.2)]))
+def test_the_room_planes_cover_every_pixel_with_the_face_its_ray_leaves_through(x, y, z, yaw, pitch, size):
+    """Each face is drawn exactly where the pixel rays leave the room through it (every pixel gets a face;
+    a different one only on a pixel beside the edge between two faces), from any pose inside the room."""
+    from fakes.room_planes import draw_room, room_faces
+
+    w_, h_, hfov = size
+    spec = load_world(DEFAULT_WORLD)
+    k, (fwd, right, down), (dx, dy, dz) = _pose_rays(x, y, z, yaw, pitch, w_, h_, hfov, margin=1)
+    faces = room_faces(spec, 0)
+    img, ids, tmp = np.zeros((h_, w_, 3), np.uint8), np.zeros((h_, w_), np.uint8), np.zeros((h_, w_, 3), np.uint8)
+    draw_room(faces, (x, y, z), fwd, right, down, k, img, ids, tmp)
+    assert ids.max() < len(faces)  # every pixel covered
+    room = spec.room
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.stack([np.where(dz < 0, -z / dz, np.inf), np.where(dz > 0, (room.wall_height - z) / dz, np.inf),
+                      np.where(dx < 0, -x / dx, np.inf), np.where(dx > 0, (room.width - x) / dx, np.inf),
+                      np.where(dy < 0, -y / dy, np.inf), np.where(dy > 0, (room.depth - y) / dy, np.inf)])
+    padded = np.argmin(t, axis=0)  # faces in room_faces' order: floor, ceiling, west, east, south, north
+    assert [f.name for f in faces] == ["floor", "ceiling", "west", "east", "south", "north"]
+    want = padded[1:-1, 1:-1]
+    edge = np.zeros_like(want, bool)  # pixels with a neighbour (8-connected, in or beside the frame) on another face
+    for oy in range(3):
+        for ox in range(3):
+            edge |= padded[oy:oy + h_, ox:ox + w_] != want
+    assert np.all((ids == want) | edge)
+    assert np.mean(ids == want) > 0.97
+
+
+def test_a_room_pixel_shows_its_face_texture_at_the_point_its_ray_meets():
+    from fakes.room_planes import draw_room, room_faces
+
+    spec = load_world(DEFAULT_WORLD)
+    pose = (2.3, 2.7, 0.5, 0.4, -0.3)
+    k, (fwd, right, down), (dx, dy, dz) = _pose_rays(*pose, W, H, HFOV)
+    faces = room_faces(spec, 0)
+    img, ids, tmp = np.zeros((H, W, 3), np.uint8), np.zeros((H, W), np.uint8), np.zeros((H, W, 3), np.uint8)
+    draw_room(faces, pose[:3], fwd, right, down, k, img, ids, tmp)
+    checked = 0
+    for row, col in [(H - 10, W // 2), (H - 40, 30), (20, W - 20), (60, W // 3)]:
+        f = faces[ids[row, col]]
+        ray = np.array([dx[row, col], dy[row, col], dz[row, col]], float)
+        n, org = np.array(f.normal), np.array(f.origin)
+        lam = n @ (org - np.array(pose[:3])) / (n @ ray)
+        p = np.array(pose[:3]) + lam * ray - org
+        s_, t_ = p @ np.array(f.u) * f.k - 0.5, p @ np.array(f.v) * f.k - 0.5
+        want = cv2.getRectSubPix(f.texture.astype(np.float32), (1, 1), (float(s_), float(t_)))[0, 0]
+        assert np.abs(img[row, col].astype(float) - want).max() <= 1.5, (f.name, row, col)
+        checked += 1
+    assert checked == 4 and len({ids[r, c] for r, c in [(H - 10, W // 2), (20, W - 20)]}) == 2
 
 
 @settings(max_examples=60, deadline=None)
