@@ -85,6 +85,27 @@ class Scene:
 CameraEffect = Callable[[np.ndarray, Scene], np.ndarray]
 
 
+class _Rays:
+    """The pixel rays of one frame (optical-axis component 1), worked out only in the boxes asked for.
+
+    Why: the room needs none (its faces are warped), so only the objects' screen boxes are paid for;
+    each ray is the same float32 sum (a * right + b * down + fwd, in that order) whatever box it is in.
+    """
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, fwd, right, down) -> None:
+        self.a, self.b, self.fwd, self.right, self.down = a, b, fwd, right, down
+
+    def at(self, sub: tuple[slice, slice]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = self.a[sub[1]], self.b[sub[0]]
+        f32 = np.float32
+        out = []
+        for k in range(3):
+            d = np.add((a * f32(self.right[k]))[None, :], (b * f32(self.down[k]))[:, None])
+            d += f32(self.fwd[k])
+            out.append(d)
+        return out[0], out[1], out[2]
+
+
 class Renderer:
     """Draws `world` as seen by its camera; `zoom_ratio` is the focal-length multiplier at zoom 1.
 
@@ -109,7 +130,8 @@ class Renderer:
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
         self.camera = CameraModel(world.spec, self.width, self.height, world.noise_rng)
         vig = self.camera.vignette
-        self._vignette3 = None if vig is None else np.ascontiguousarray(np.repeat(vig[:, :, None], 3, axis=2))
+        self._vignette8 = None if vig is None else np.ascontiguousarray(np.repeat(
+            np.clip(np.rint(vig * 255.0), 0, 255).astype(np.uint8)[:, :, None], 3, axis=2))
         self._prev_capture: tuple[float, CameraPose] | None = None
 
     @property
@@ -172,21 +194,15 @@ class Renderer:
         right = (sy_, -cy_, 0.0)
         down = (sp * cy_, sp * sy_, -cp)
         B = self._buffers((self.height, self.width))
-        dx, dy = B["dx"], B["dy"]  # a * right + b * down + fwd, summed in that order
-        np.add((a * np.float32(right[0]))[None, :], (b * np.float32(down[0]))[:, None], out=dx)
-        dx += np.float32(fwd[0])
-        np.add((a * np.float32(right[1]))[None, :], (b * np.float32(down[1]))[:, None], out=dy)
-        dy += np.float32(fwd[1])
-        dz = B["dz"]  # one value per row, written out: the primitives' sub-boxes are then contiguous rows
-        dz[:] = b[:, None] * np.float32(down[2]) + np.float32(fwd[2])
+        rays = _Rays(a, b, fwd, right, down)
         o = (cam.x, cam.y, cam.z)
 
-        img8, zbuf, ids, colours = self._static_layer(scene, o, (dx, dy, dz), (fwd, right, down), intr)
+        img8, zbuf, ids, colours = self._static_layer(scene, o, rays, (fwd, right, down), intr)
         target_ids: dict[int, tuple[int, int, int, int, int, int]] = {}  # target idx -> id, box, silhouette
         highlights: list[tuple[tuple[slice, slice], int, np.ndarray]] = []
         for obj in target_objects(scene):
             gloss = scene.targets[obj[3]].spec.gloss if obj[3] >= 0 and obj[0] == "sphere" else 0.0
-            drawn = self._draw(obj, cam, o, (dx, dy, dz), (fwd, right, down), intr, zbuf, ids, img8, colours,
+            drawn = self._draw(obj, cam, o, rays, (fwd, right, down), intr, zbuf, ids, img8, colours,
                                gloss, highlights)
             if drawn is not None and obj[3] >= 0:
                 target_ids[obj[3]] = drawn
@@ -196,23 +212,21 @@ class Renderer:
         sigma_table = cm.sigma_table() if cm.noise_bank is not None else None
         light = np.float32(scene.light_gain)
         gains = cm.channel_gains() * float(light)  # BGR: light level and colour, exposure, white balance
-        scale = (float(gains[0]), float(gains[1]), float(gains[2]), 0.0)
-        img = B["img"]
-        if self._vignette3 is not None:
-            cv2.multiply(img8, self._vignette3, dst=img, dtype=cv2.CV_32F)
-            cv2.multiply(img, scale, dst=img)
-        else:
-            cv2.multiply(img8, scale, dst=img, dtype=cv2.CV_32F)
+        # exposure as a table per channel (each level times its gain, rounded and saturated), then the
+        # vignetting (a byte map scaled by 1/255): on bytes, a quarter of the memory a float frame moves
+        lut = B["lut"]
+        lut[:, 0, :] = np.clip(np.rint(np.arange(256)[:, None] * gains[None, :]), 0, 255)
+        frame = cv2.LUT(img8, lut, dst=B["frame8"])
+        if self._vignette8 is not None:
+            cv2.multiply(frame, self._vignette8, dst=frame, scale=1.0 / 255.0)
         for sub, oid, spec_ in highlights:  # white light off a glossy ball, after any nearer object is drawn
             keep = ids[sub] == oid
             if keep.any():
-                region = img[sub]
                 vig = cm.vignette[sub] if cm.vignette is not None else np.float32(1.0)
                 lift = (spec_ * keep * vig * light * np.float32(255.0))[:, :, None] * (gains / float(light)).astype(
                     np.float32)
-                np.add(region, lift, out=region)
-        cm.meter(img, scene.time)
-        frame = cv2.convertScaleAbs(img, dst=B["frame8"])  # rounded and saturated: the rest runs on bytes
+                frame[sub] = cv2.add(frame[sub], lift, dtype=cv2.CV_8U)
+        cm.meter(frame, scene.time)
         frame = self._blur(frame, scene, cam, intr, t_exp, ids, target_ids)
         if cm.lens.active:
             frame = cm.distort_image(frame, intr)
@@ -281,10 +295,10 @@ class Renderer:
         if self._static is None or self._static[0] != key:
             img8, ids, zbuf = B["static8"], B["static_ids"], B["static_z"]
             fwd, right, down = axes
-            draw_room(room_faces(w.spec, w.seed), o, fwd, right, down, intr, img8, B["face_ids"], B["tmp8"])
+            draw_room(room_faces(w.spec, w.seed), o, fwd, right, down, intr, img8, B["tmp8"])
             ids.fill(0)
             if self.depth:
-                np.copyto(zbuf, exit_depth(w.spec.room, o, *rays))
+                np.copyto(zbuf, exit_depth(w.spec.room, o, *rays.at((slice(None), slice(None)))))
             else:  # nobody reads it: the room's depth is worked out only where an object is drawn (`_draw`)
                 zbuf.fill(np.inf)
             colours: list[tuple[float, float, float]] = []
@@ -317,15 +331,15 @@ class Renderer:
             return None
         x0, y0, x1, y1 = box
         sub = (slice(y0, y1), slice(x0, x1))
-        dx, dy, dz = rays
-        t, nx, ny, nz = getattr(shapes, kind)(o, dx[sub], dy[sub], dz[sub], *params)
+        sx, sy, sz = rays.at(sub)
+        t, nx, ny, nz = getattr(shapes, kind)(o, sx, sy, sz, *params)
         zs = zbuf[sub]
         room = self.world.spec.room
         if not self.depth and not (radius <= centre[0] <= room.width - radius
                                    and radius <= centre[1] <= room.depth - radius
                                    and radius <= centre[2] <= room.wall_height - radius):
             # reaching through a wall, floor or ceiling: the room's own depth behind it, here only
-            np.minimum(zs, exit_depth(room, o, dx[sub], dy[sub], dz[sub]), out=zs)
+            np.minimum(zs, exit_depth(room, o, sx, sy, sz), out=zs)
         hit = t < zs
         colours.append(bgr(colour))
         oid = len(colours)
@@ -340,7 +354,6 @@ class Renderer:
             pix = cv2.convertScaleAbs(lam[:, :, None] * np.asarray(colours[-1], np.float32))
             np.copyto(img8[sub], pix, where=hit[:, :, None])
             if gloss > 0 and highlights is not None:
-                sx, sy, sz = dx[sub], dy[sub], dz[sub]
                 inv = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)  # the view direction is -ray
                 hx, hy, hz = LIGHT[0] - sx * inv, LIGHT[1] - sy * inv, LIGHT[2] - sz * inv
                 with np.errstate(invalid="ignore"):
@@ -367,11 +380,10 @@ class Renderer:
         """
         buf = self._work.get(shape)
         if buf is None:
-            buf = {k: np.empty(shape, np.float32) for k in ("dx", "dy", "dz", "static_z")}
+            buf = {"static_z": np.empty(shape, np.float32)}
             buf.update({k: np.empty(shape, np.int16) for k in ("static_ids", "frame_ids")})
             buf.update({k: np.empty(shape + (3,), np.uint8) for k in ("static8", "frame_img8", "tmp8", "frame8")})
-            buf["face_ids"] = np.empty(shape, np.uint8)
-            buf["img"] = np.empty(shape + (3,), np.float32)
+            buf["lut"] = np.empty((256, 1, 3), np.uint8)
             self._work = {shape: buf}
         return buf
 

@@ -131,6 +131,12 @@ def _camera_matrix(fwd, right, down, intr: Intrinsics) -> np.ndarray:
     return axes @ kinv
 
 
+def _row(M: np.ndarray, axis) -> np.ndarray:
+    """axis . M for an axis-aligned unit vector."""
+    k = 0 if axis[0] else (1 if axis[1] else 2)
+    return M[k] * float(axis[k])
+
+
 def _clip(poly: list[tuple[float, float, float]], planes) -> list[tuple[float, float, float]]:
     """Sutherland-Hodgman: the part of a convex polygon (camera-frame points) where every plane
     a x + b y + c z + d >= 0. Plain floats: a handful of points, where numpy's per-call cost would dominate."""
@@ -159,32 +165,29 @@ def _inside(us: list[float], vs: list[float], x0: int, y0: int, x1: int, y1: int
     misplaces a shallow edge by a pixel or two. A hair (1e-6 px) of slack: a centre on the edge between
     two faces belongs to both (the later one wins), never to neither.
     """
-    n = len(us)
-    area = sum(us[j] * vs[(j + 1) % n] - us[(j + 1) % n] * vs[j] for j in range(n))
-    sign = 1.0 if area >= 0 else -1.0
+    u = np.asarray(us, np.float64)
+    v = np.asarray(vs, np.float64)
+    un, vn = np.roll(u, -1), np.roll(v, -1)
+    sign = 1.0 if float(np.dot(u, vn) - np.dot(un, v)) >= 0 else -1.0
+    A, B = -sign * (vn - v), sign * (un - u)  # inside: A u + B v + C >= 0 for every edge
+    C = -(A * u + B * v) + 1e-6 * np.hypot(A, B)
     rows = np.arange(y0, y1, dtype=np.float64)
-    lo = np.full(rows.shape, float(x0))
-    hi = np.full(rows.shape, float(x1 - 1))
-    for j in range(n):
-        ua, va, ub, vb = us[j], vs[j], us[(j + 1) % n], vs[(j + 1) % n]
-        # inside: sign * cross(b - a, p - a) >= 0, i.e. A u + B v + C >= 0
-        A, B = -sign * (vb - va), sign * (ub - ua)
-        C = -(A * ua + B * va) + 1e-6 * math.hypot(A, B)
-        if A > 0:
-            np.maximum(lo, -(B * rows + C) / A, out=lo)
-        elif A < 0:
-            np.minimum(hi, -(B * rows + C) / A, out=hi)
-        else:
-            hi[B * rows + C < 0] = -1.0  # a horizontal edge: rows on its outer side are empty
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = -(B[:, None] * rows[None, :] + C[:, None]) / A[:, None]  # edges x rows: where u crosses the edge
+    flat_out = ((A == 0)[:, None] & (B[:, None] * rows[None, :] + C[:, None] < 0)).any(axis=0)
+    lo = np.where((A > 0)[:, None], bound, -np.inf).max(axis=0)
+    hi = np.where((A < 0)[:, None], bound, np.inf).min(axis=0)
+    hi[flat_out] = -np.inf  # a horizontal edge: rows on its outer side are empty
     cols = np.arange(x0, x1, dtype=np.float64)[None, :]
     return (cols >= lo[:, None]) & (cols <= hi[:, None])
 
 
 def draw_room(faces: tuple[Face, ...], o, fwd, right, down, intr: Intrinsics, img: np.ndarray,
-              face_ids: np.ndarray, tmp: np.ndarray) -> None:
+              tmp: np.ndarray, face_ids: np.ndarray | None = None) -> None:
     """Draw the room into `img` (uint8 BGR, unit light): each face's texture warped onto its outline.
 
-    `face_ids` (uint8, H x W) and `tmp` (like `img`) are work buffers.
+    `tmp` (like `img`) is a work buffer; `face_ids` (uint8, H x W), if given, gets each pixel's face
+    (its index in `faces`), 255 where none was drawn.
     """
     h, w = img.shape[:2]
     fx, fy, cx, cy = intr.fx, intr.fy, intr.cx, intr.cy
@@ -198,7 +201,8 @@ def draw_room(faces: tuple[Face, ...], o, fwd, right, down, intr: Intrinsics, im
         return (vx * right[0] + vy * right[1] + vz * right[2], vx * down[0] + vy * down[1] + vz * down[2],
                 vx * fwd[0] + vy * fwd[1] + vz * fwd[2])
 
-    face_ids.fill(255)
+    if face_ids is not None:
+        face_ids.fill(255)
     drawn = []
     for i, f in enumerate(faces):
         (x, y, z), (ux, uy, uz), (vx, vy, vz), (su, sv) = f.origin, f.u, f.v, f.size
@@ -214,27 +218,36 @@ def draw_room(faces: tuple[Face, ...], o, fwd, right, down, intr: Intrinsics, im
         x1, y1 = min(w, int(math.ceil(max(us))) + 1), min(h, int(math.ceil(max(vs))) + 1)
         if x1 <= x0 or y1 <= y0:
             continue
-        drawn.append((i, f, (x0, y0, x1, y1), _inside(us, vs, x0, y0, x1, y1)))
+        drawn.append(((x1 - x0) * (y1 - y0), i, f, (x0, y0, x1, y1), us, vs))
+    # The faces tile the frame, so the one with the largest box is drawn over all of its box unmasked:
+    # whatever it covers that is not its own belongs to a face drawn (masked) after it.
+    drawn.sort(key=lambda d: -d[0])
     o = np.asarray(o, np.float64)
     M = _camera_matrix(fwd, right, down, intr)
-    for i, f, (x0, y0, x1, y1), mask in drawn:
-        n, U, V, org = (np.asarray(a, np.float64) for a in (f.normal, f.u, f.v, f.origin))
-        dist = float(n @ (org - o))
-        den = n @ M  # n . ray
-        s_row = float(U @ (o - org)) * den + dist * (U @ M)  # s * (n . ray)
-        t_row = float(V @ (o - org)) * den + dist * (V @ M)
+    for j, (_, i, f, (x0, y0, x1, y1), us, vs) in enumerate(drawn):
+        n, U, V, org = f.normal, f.u, f.v, f.origin
+        # the faces are axis-aligned: a . (M p) for a unit axis a is that row of M, signed
+        den = _row(M, n)  # n . ray
+        rel = (o[0] - org[0], o[1] - org[1], o[2] - org[2])
+        dist = -(n[0] * rel[0] + n[1] * rel[1] + n[2] * rel[2])
+        s_row = (U[0] * rel[0] + U[1] * rel[1] + U[2] * rel[2]) * den + dist * _row(M, U)  # s * (n . ray)
+        t_row = (V[0] * rel[0] + V[1] * rel[1] + V[2] * rel[2]) * den + dist * _row(M, V)
         H = np.array([f.k * s_row - 0.5 * den, f.k * t_row - 0.5 * den, den])
-        H = H @ np.array([[1.0, 0.0, x0], [0.0, 1.0, y0], [0.0, 0.0, 1.0]])  # the box's own pixel origin
+        H[:, 2] += H[:, 0] * x0 + H[:, 1] * y0  # the box's own pixel origin
         sub = (slice(y0, y1), slice(x0, x1))
-        np.copyto(face_ids[sub], np.uint8(i), where=mask)
-        if mask.all():
-            cv2.warpPerspective(f.texture, H, (x1 - x0, y1 - y0), dst=img[sub],
-                                flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
+        flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
+        if j == 0:
+            cv2.warpPerspective(f.texture, H, (x1 - x0, y1 - y0), dst=img[sub], flags=flags,
+                                borderMode=cv2.BORDER_REPLICATE)
+            if face_ids is not None:
+                face_ids[sub] = i
             continue
+        mask = _inside(us, vs, x0, y0, x1, y1)
         t = tmp[sub]
-        cv2.warpPerspective(f.texture, H, (x1 - x0, y1 - y0), dst=t, flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                            borderMode=cv2.BORDER_REPLICATE)
+        cv2.warpPerspective(f.texture, H, (x1 - x0, y1 - y0), dst=t, flags=flags, borderMode=cv2.BORDER_REPLICATE)
         cv2.copyTo(t, mask.view(np.uint8), img[sub])
+        if face_ids is not None:
+            np.copyto(face_ids[sub], np.uint8(i), where=mask)
 
 
 def exit_depth(room, o, dx: np.ndarray, dy: np.ndarray, dz: np.ndarray) -> np.ndarray:

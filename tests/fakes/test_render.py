@@ -308,10 +308,10 @@ def test_the_room_planes_cover_every_pixel_with_the_face_its_ray_leaves_through(
     k, (fwd, right, down), (dx, dy, dz) = _pose_rays(x, y, z, yaw, pitch, w_, h_, hfov, margin=1)
     faces = room_faces(spec, 0)
     img, ids, tmp = np.zeros((h_, w_, 3), np.uint8), np.zeros((h_, w_), np.uint8), np.zeros((h_, w_, 3), np.uint8)
-    draw_room(faces, (x, y, z), fwd, right, down, k, img, ids, tmp)
+    draw_room(faces, (x, y, z), fwd, right, down, k, img, tmp, ids)
     assert ids.max() < len(faces)  # every pixel covered
     room = spec.room
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t = np.stack([np.where(dz < 0, -z / dz, np.inf), np.where(dz > 0, (room.wall_height - z) / dz, np.inf),
                       np.where(dx < 0, -x / dx, np.inf), np.where(dx > 0, (room.width - x) / dx, np.inf),
                       np.where(dy < 0, -y / dy, np.inf), np.where(dy > 0, (room.depth - y) / dy, np.inf)])
@@ -334,7 +334,7 @@ def test_a_room_pixel_shows_its_face_texture_at_the_point_its_ray_meets():
     k, (fwd, right, down), (dx, dy, dz) = _pose_rays(*pose, W, H, HFOV)
     faces = room_faces(spec, 0)
     img, ids, tmp = np.zeros((H, W, 3), np.uint8), np.zeros((H, W), np.uint8), np.zeros((H, W, 3), np.uint8)
-    draw_room(faces, pose[:3], fwd, right, down, k, img, ids, tmp)
+    draw_room(faces, pose[:3], fwd, right, down, k, img, tmp, ids)
     checked = 0
     for row, col in [(H - 10, W // 2), (H - 40, 30), (20, W - 20), (60, W // 3)]:
         f = faces[ids[row, col]]
