@@ -15,7 +15,10 @@ Each config runs in this process through `robot.run.run`, the function
    restored afterwards. Time is charged to the innermost running stage,
    so the stages add up to the whole run:
 
-   - render:        `Renderer.render` / `Renderer.draw` (the rendered camera, at its frame rate)
+   - render:        `Renderer.render` / `Renderer.draw` (the rendered camera, at its frame rate), also split
+                    by step: the room's faces (`room_planes.draw_room`), the objects (`Renderer._draw`),
+                    metering, blur, lens, noise and JPEG (`CameraModel`), ground truth, and the rest
+                    (compositing: rays, copies, exposure); printed per drawn frame
    - ranges:        `World.raycast` / `World.raycasts` (sonar, ultrasonic, ground-truth hazard)
    - world step:    `World.step` (targets, kinematics, contacts)
    - sim devices:   the interface-level fakes' poll/state/latest (SimBase, SimCamera, SimPanTilt)
@@ -51,6 +54,10 @@ if str(ROOT) not in sys.path:
 GOAL = 20.0  # issue 12 point 4: default world, real-time factor on one core
 STAGES = ("render", "ranges", "world step", "sim devices", "fakes' bytes", "drivers", "perception", "robot tick",
           "metrics", "other")
+# the render stage by step (each charged to the innermost, as the stages are); "render: compositing" is what is
+# left of `Renderer.draw`: the rays, the static layer's copies, exposure and white balance, highlights
+RENDER_STEPS = ("render: room", "render: objects", "render: compositing", "render: metering", "render: blur",
+                "render: lens", "render: noise+JPEG", "render: truth")
 
 
 class StageClock:
@@ -125,8 +132,14 @@ def _class_targets() -> list[tuple[Any, str, str]]:
     from robot import metrics
     from robot.loop import Loop
 
+    from fakes import camera_model
+
     out: list[tuple[Any, str, str]] = [
-        (render.Renderer, "render", "render"), (render.Renderer, "draw", "render"),
+        (render.Renderer, "render", "render: compositing"), (render.Renderer, "draw", "render: compositing"),
+        (render, "draw_room", "render: room"), (render.Renderer, "_draw", "render: objects"),
+        (camera_model.CameraModel, "meter", "render: metering"), (render.Renderer, "_blur", "render: blur"),
+        (camera_model.CameraModel, "distort_image", "render: lens"),
+        (camera_model.CameraModel, "quantise", "render: noise+JPEG"), (render, "frame_truth", "render: truth"),
         (world.World, "raycast", "ranges"), (world.World, "raycasts", "ranges"),
         (world.World, "step", "world step"),
         (LockstepLink, "poll", "fakes' bytes"), (PtyPair, "settle", "fakes' bytes"),
@@ -249,6 +262,9 @@ def measure(config: str, duration: float = 20.0, seed: int | None = None, split:
             _run(config, duration, seed, overrides)
         clock.finish()
         out.split_cpu, out.split_wall, out.calls = dict(clock.cpu), dict(clock.wall), dict(clock.calls)
+        for d in (out.split_cpu, out.split_wall):  # the render stage: the sum of its steps
+            d["render"] = sum(v for k, v in d.items() if k.startswith("render: "))
+        out.calls["render"] = out.calls.get("render: compositing", 0)  # Renderer.draw: one per drawn frame
     return out
 
 
@@ -267,11 +283,20 @@ def report(results: list[SimSpeed]) -> str:
         lines += ["", "time split by stage, CPU s per 10 simulated s (share of the instrumented run):", "",
                   "| config | " + " | ".join(STAGES) + " |", "|---" * (len(STAGES) + 1) + "|"]
         for r in split:
-            total = sum(r.split_cpu.values()) or 1.0
+            total = sum(v for k, v in r.split_cpu.items() if not k.startswith("render:")) or 1.0
             k = 10.0 / r.sim_s if r.sim_s > 0 else 0.0
             cells = [f"{r.split_cpu.get(s, 0.0) * k:.3f} ({100 * r.split_cpu.get(s, 0.0) / total:.0f} %)"
                      for s in STAGES]
             lines.append(f"| {Path(r.config).name} | " + " | ".join(cells) + " |")
+        lines += ["", "the render stage by step, CPU ms per drawn frame (share of the render stage):", "",
+                  "| config | frames drawn | " + " | ".join(st.split(": ")[1] for st in RENDER_STEPS) + " |",
+                  "|---" * (len(RENDER_STEPS) + 2) + "|"]
+        for r in split:
+            n = max(1, r.calls.get("render", 0))
+            rt = r.split_cpu.get("render", 0.0) or 1.0
+            cells = [f"{r.split_cpu.get(st, 0.0) / n * 1e3:.2f} ({100 * r.split_cpu.get(st, 0.0) / rt:.0f} %)"
+                     for st in RENDER_STEPS]
+            lines.append(f"| {Path(r.config).name} | {n} | " + " | ".join(cells) + " |")
         lines += ["", "calls per stage (instrumented run):", "",
                   "| config | " + " | ".join(STAGES[:-1]) + " |", "|---" * len(STAGES) + "|"]
         for r in split:

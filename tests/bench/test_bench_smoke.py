@@ -93,7 +93,7 @@ def test_trim_fake_records_keeps_the_newest_in_lists_and_deques():
 
 
 def test_sim_speed_bench_splits_a_real_run_by_stage_and_restores_the_classes():
-    from bench.bench_sim import STAGES, measure, report
+    from bench.bench_sim import RENDER_STEPS, STAGES, measure, report
     from fakes.render import Renderer
     from fakes.world import World
 
@@ -101,13 +101,16 @@ def test_sim_speed_bench_splits_a_real_run_by_stage_and_restores_the_classes():
     r = measure("configs/sim.yaml", duration=2.0)
     assert Renderer.draw is render and World.raycasts is raycasts  # proxies removed afterwards
     assert r.sim_s == 2.0 and r.ticks == 40 and r.cpu_s > 0 and r.wall_s > 0
-    assert set(r.split_cpu) <= set(STAGES) and all(v >= 0 for v in r.split_cpu.values())
+    assert set(r.split_cpu) <= set(STAGES) | set(RENDER_STEPS) and all(v >= 0 for v in r.split_cpu.values())
+    steps = [r.split_cpu.get(st, 0.0) for st in RENDER_STEPS]  # the render stage is the sum of its steps
+    assert math.isclose(r.split_cpu["render"], sum(steps)) and all(v > 0 for v in steps)
+    assert 0 < r.calls["render: room"] <= r.calls["render"]  # the room again only when the camera moved
     assert r.calls["world step"] == 400  # 2 s of 5 ms physics steps
     assert r.calls["perception"] == r.frames
     assert 0 < r.calls["render"] <= r.frames + 1  # frames drawn only when the loop took them
     assert r.calls["ranges"] > 0 and r.split_cpu["render"] > 0
     text = report([r])
-    assert "sim.yaml" in text and "real-time factor" in text and "world step" in text
+    assert "sim.yaml" in text and "real-time factor" in text and "world step" in text and "noise+JPEG" in text
 
 
 def test_stage_clock_charges_each_interval_to_the_innermost_stage():
