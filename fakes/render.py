@@ -1,13 +1,14 @@
-"""The simulated camera's picture: the world ray-cast through a pinhole camera, with ground truth.
+"""The simulated camera's picture: the room's faces as textured planes, the objects ray-cast, with ground truth.
 
-Why ray casting in numpy rather than a rasteriser: the scene is a box room
-plus a handful of analytic shapes, so one vectorised pass over precomputed
-pixel rays draws the room, and each object is intersected only inside its
-projected bounding box. A 320 x 240 frame takes a few milliseconds
-(docs/readme/worlds.md lists measured figures). The pinhole model is
-`core.types.Intrinsics.from_fov` (principal point at (W-1)/2, (H-1)/2),
-the same one vision uses, so a target's projected centre here is where
-vision should find it.
+Why this split: the room is a box whose faces are planes, so each face's
+picture is one homography of a texture drawn once per world
+(`fakes.room_planes`, one `cv2.warpPerspective` per visible face); the
+objects are a handful of analytic shapes, each intersected by numpy pixel
+rays only inside its projected bounding box. A 320 x 240 frame takes a few
+milliseconds (docs/readme/performance.md lists measured figures). The
+pinhole model is `core.types.Intrinsics.from_fov` (principal point at
+(W-1)/2, (H-1)/2), the same one vision uses, so a target's projected centre
+here is where vision should find it.
 
 Depth is metres along the optical axis: pixel rays are built with an
 optical-axis component of 1, so the ray parameter of the first hit is the
@@ -179,13 +180,14 @@ class Renderer:
                      tuple(w.active_obstacles()), tuple(w.active_occluders()), float(w.light_gain(now)), off, motion)
 
     def draw(self, scene: Scene) -> tuple[np.ndarray, np.ndarray, FrameTruth]:
-        """Ray-cast and composite one captured scene, then put it through the camera (`fakes.camera_model`).
+        """Draw one captured scene, then put it through the camera (`fakes.camera_model`).
 
-        The static layer (room, obstacles, occluders, distractors) is reused while the camera and
-        the set of objects stand still; only the targets are drawn into a copy of it every frame.
-        Camera order: exposure, white balance and vignetting (folded into the compositing), specular
-        highlights, metering for the next frame's exposure, motion blur and defocus, lens distortion,
-        the `effects`, sensor noise and quantisation, JPEG.
+        The static layer (room, obstacles, occluders, distractors; bytes at unit light) is reused while
+        the camera and the set of objects stand still; only the targets are drawn into a copy of it
+        every frame. Camera order: exposure, white balance and the light (one table per channel), the
+        vignetting, specular highlights, metering for the next frame's exposure, motion blur and
+        defocus, lens distortion, the `effects` (on a float32 copy), sensor noise and quantisation, JPEG.
+        From the exposure on, the frame is bytes: a quarter of the memory a float frame moves.
         """
         cam = scene.camera
         a, b, intr = self._grid(scene.zoom)
