@@ -40,6 +40,9 @@ from fakes.screen_bounds import corners, hull_box, screen_box
 __all__ = ["CameraEffect", "FrameTruth", "Renderer", "Scene", "TargetPixels"]
 
 _SHININESS = 40.0  # Blinn-Phong exponent of a ball's highlight: a small, bright spot like a plastic ball's
+# the light's direction as Python floats: a numpy float64 scalar would make every product with a float32
+# ray array float64 (NumPy 2's promotion), twice the memory work for nothing
+_LX, _LY, _LZ = (float(v) for v in LIGHT)
 
 
 def project(cam: CameraPose, intr: Intrinsics, p: tuple[float, float, float]) -> tuple[float, float] | None:
@@ -349,7 +352,7 @@ class Renderer:
         if hit.any():
             amb = self.world.spec.lighting.ambient
             with np.errstate(invalid="ignore"):  # normals off the shape may be NaN; only hits are kept
-                lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * LIGHT[0] + ny * LIGHT[1] + nz * LIGHT[2]))
+                lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * _LX + ny * _LY + nz * _LZ))
                 lam = np.where(hit, lam, 0.0).astype(np.float32)
             np.copyto(zs, t, where=hit)  # in place, through the views
             np.copyto(ids[sub], np.int16(oid), where=hit)
@@ -357,7 +360,7 @@ class Renderer:
             np.copyto(img8[sub], pix, where=hit[:, :, None])
             if gloss > 0 and highlights is not None:
                 inv = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)  # the view direction is -ray
-                hx, hy, hz = LIGHT[0] - sx * inv, LIGHT[1] - sy * inv, LIGHT[2] - sz * inv
+                hx, hy, hz = _LX - sx * inv, _LY - sy * inv, _LZ - sz * inv
                 with np.errstate(invalid="ignore"):
                     nh = (nx * hx + ny * hy + nz * hz) / np.sqrt(hx * hx + hy * hy + hz * hz)
                     spec_ = np.where(hit, gloss * np.power(np.clip(nh, 0.0, 1.0), _SHININESS), 0.0)

@@ -103,7 +103,10 @@ def test_base_state_is_read_after_perception(tmp_path: Path) -> None:
 
 
 def test_a_base_that_goes_silent_during_a_slow_frame_is_caught_before_drive(tmp_path: Path) -> None:
-    robot = _robot(tmp_path, {"faults": [{"device": "base", "kind": "freeze", "at": 3.55}]})
+    # 2.6 m from the ball: still closing in at 3.5 s (from 1.8 m it is slowing to its stop distance by then, and
+    # whether it is still above _moving's threshold came down to the camera noise's draw)
+    robot = _robot(tmp_path, {"faults": [{"device": "base", "kind": "freeze", "at": 3.55}],
+                              "robot": {"x": 1.2, "y": 3.0, "theta": 0.0}})
     with robot:
         loop = robot.make_loop()
         _run(robot, loop, 3.5)  # past loop.startup_grace
