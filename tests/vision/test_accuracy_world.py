@@ -94,9 +94,10 @@ def test_rendered_centroid_and_distance(tracker, camera, distance_error):
 
 
 @pytest.mark.parametrize("camera", ["ideal", pytest.param("realistic", marks=pytest.mark.xfail(
-    strict=True, reason="perception, issue 12 point 3: through the realistic camera the colour class learnt "
-                        "from a JPEG frame also takes the near-hue distractor (reported in 45 of 60 frames; "
-                        "0 with camera.jpeg_quality: 0)"))])
+    strict=False, reason="perception, issue 12 point 3: through the realistic camera the colour class learnt "
+                         "from a JPEG frame may also take the near-hue distractor (reported in 45 of 60 frames "
+                         "when written; 3 of 60 before the room was drawn as planes, 0 after: on the edge, so "
+                         "not strict; 0 with camera.jpeg_quality: 0)"))])
 def test_the_near_colour_distractor_is_never_reported(camera):
     w, r = world(camera=camera)
     res = run(w, r, 60, pan_rate=math.radians(5), tracker="kalman")
