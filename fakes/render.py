@@ -326,6 +326,8 @@ class Renderer:
         Blinn-Phong, the half-vector between the light and the view direction (exponent `_SHININESS`).
         """
         kind, params, colour, _tidx, centre, radius = obj
+        if self._out_of_view(cam, axes, intr, centre, radius):
+            return None
         if kind in ("sphere", "disc"):
             box = self._screen_box(cam, *axes, intr, centre, radius)
             if box == (0, 0, self.width, self.height):  # near or reaching behind the camera: bound its cube
@@ -366,6 +368,26 @@ class Renderer:
                     spec_ = np.where(hit, gloss * np.power(np.clip(nh, 0.0, 1.0), _SHININESS), 0.0)
                 highlights.append((sub, oid, spec_.astype(np.float32)))
         return oid, x0, y0, x1, y1, silhouette
+
+    def _out_of_view(self, cam, axes, intr: Intrinsics, centre, radius: float) -> bool:
+        """Whether the bounding sphere lies wholly behind the camera or beyond a side of the view (2 px out).
+
+        Why: a few float operations, where the hull's screen box costs numpy calls; most of the static
+        objects are out of view at any moment.
+        """
+        fwd, right, down = axes
+        v = (centre[0] - cam.x, centre[1] - cam.y, centre[2] - cam.z)
+        zc = v[0] * fwd[0] + v[1] * fwd[1] + v[2] * fwd[2]
+        if zc + radius <= 0.0:
+            return True
+        xc = v[0] * right[0] + v[1] * right[1] + v[2] * right[2]
+        yc = v[0] * down[0] + v[1] * down[1] + v[2] * down[2]
+        # each side plane through the lens: pixel u = -2 is fx x + (cx + 2) z = 0, and so on
+        for f, a, c in ((intr.fx, xc, intr.cx + 2.0), (-intr.fx, xc, self.width + 1.0 - intr.cx),
+                        (intr.fy, yc, intr.cy + 2.0), (-intr.fy, yc, self.height + 1.0 - intr.cy)):
+            if (f * a + c * zc) / math.hypot(f, c) < -radius:
+                return True
+        return False
 
     def _hull_box(self, cam, fwd, right, down, intr, pts: np.ndarray):
         """`screen_bounds.hull_box` for this image size (a method, so a test can widen it to the whole frame)."""
