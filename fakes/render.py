@@ -328,12 +328,19 @@ class Renderer:
         kind, params, colour, _tidx, centre, radius = obj
         if self._out_of_view(cam, axes, intr, centre, radius):
             return None
+        room = self.world.spec.room
         if kind in ("sphere", "disc"):
             box = self._screen_box(cam, *axes, intr, centre, radius)
             if box == (0, 0, self.width, self.height):  # near or reaching behind the camera: bound its cube
                 box = self._hull_box(cam, *axes, intr, corners(kind, params))
+            inside = (radius <= centre[0] <= room.width - radius and radius <= centre[1] <= room.depth - radius
+                      and radius <= centre[2] <= room.wall_height - radius)
         else:
-            box = self._hull_box(cam, *axes, intr, corners(kind, params))
+            hull = corners(kind, params)
+            box = self._hull_box(cam, *axes, intr, hull)
+            lo, hi = hull.min(axis=0), hull.max(axis=0)
+            inside = (lo[0] >= 0.0 and lo[1] >= 0.0 and lo[2] >= 0.0 and hi[0] <= room.width and hi[1] <= room.depth
+                      and hi[2] <= room.wall_height)
         if box is None:
             return None
         x0, y0, x1, y1 = box
@@ -341,11 +348,9 @@ class Renderer:
         sx, sy, sz = rays.at(sub)
         t, nx, ny, nz = getattr(shapes, kind)(o, sx, sy, sz, *params)
         zs = zbuf[sub]
-        room = self.world.spec.room
-        if not self.depth and not (radius <= centre[0] <= room.width - radius
-                                   and radius <= centre[1] <= room.depth - radius
-                                   and radius <= centre[2] <= room.wall_height - radius):
-            # reaching through a wall, floor or ceiling: the room's own depth behind it, here only
+        if not self.depth and not inside:
+            # reaching through a wall, floor or ceiling: the room's own depth behind it, here only (inside the
+            # box, every point of the object is nearer than where its ray leaves the room)
             np.minimum(zs, exit_depth(room, o, sx, sy, sz), out=zs)
         hit = t < zs
         colours.append(bgr(colour))

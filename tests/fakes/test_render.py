@@ -326,6 +326,27 @@ def test_the_room_planes_cover_every_pixel_with_the_face_its_ray_leaves_through(
     assert np.mean(ids == want) > 0.97
 
 
+def test_an_object_through_a_wall_is_cut_by_it_whether_or_not_the_depth_is_read():
+    """Without the depth image the room's depth is worked out only behind objects that reach out of the room:
+    a panel through the east wall and a ball sunk in the floor show only their parts inside, as with it."""
+    w = _world(robot=(5.0, 3.0, 0.0), targets=[_ball(6.5, 3.0, z=0.0, size=0.4)], noise=0.0,
+               occluders=[{"x": 8.0, "y": 2.4, "width": 1.0, "height": 1.5, "angle": 0.0, "colour": [40, 160, 60]}])
+    img_d, depth, truth_d = Renderer(w, W, H, HFOV, depth=True).render(0.0)
+    img, _, truth = Renderer(World(w.spec, seed=3), W, H, HFOV, depth=False).render(0.0)
+    assert np.array_equal(img, img_d) and truth == truth_d
+    def green(im):
+        g = im[:, :, 1].astype(int)
+        return (g > im[:, :, 2] + 40) & (g > im[:, :, 0] + 40)
+
+    inside = _world(robot=(5.0, 3.0, 0.0), noise=0.0,  # the same panel, only its half inside the room
+                    occluders=[{"x": 7.75, "y": 2.4, "width": 0.5, "height": 1.5, "angle": 0.0,
+                                "colour": [40, 160, 60]}])
+    cut = green(Renderer(inside, W, H, HFOV, depth=False).render(0.0)[0])
+    seen = green(img)
+    assert cut.sum() > 500 and np.count_nonzero(seen != cut) <= 0.02 * cut.sum()
+    assert 0.4 < truth.target(0).visible_fraction < 0.9  # the floor hides the ball's lower half (seen from above)
+
+
 def test_a_room_pixel_shows_its_face_texture_at_the_point_its_ray_meets():
     from fakes.room_planes import draw_room, room_faces
 
