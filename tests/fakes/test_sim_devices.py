@@ -301,3 +301,14 @@ def test_closed_loop_finds_centres_and_follows_the_default_ball():
     # 3-D distance: 1 m on the floor is 1.08 m from a 0.5 m camera to a 0.1 m high ball centre.
     assert errors and abs(float(np.median(errors)) - 1.08) < 0.15
     assert max(errors) < 1.6 and lost == 0
+
+
+def test_opening_the_simulated_camera_runs_opencv_on_one_thread():
+    """A simulated run takes one core: OpenCV's pool would add hand-offs on 320 x 240 frames, not speed."""
+    before = cv2.getNumThreads()
+    try:
+        cv2.setNumThreads(2)
+        with SimCamera(World(world_from_dict({})), SimClock(), 40, 30, 1.0, fps=10):
+            assert cv2.getNumThreads() == 1
+    finally:
+        cv2.setNumThreads(before)
