@@ -8,8 +8,8 @@ amplitude falling with spatial frequency, roughly as 1/f (the "pink"
 spectrum of natural images, Field 1987, "Relations between the statistics
 of natural images and the response properties of cortical cells"). Here
 that is white noise shaped in the Fourier domain, so the texture is also
-periodic (it tiles without seams: the renderer samples it with
-`cv2.BORDER_WRAP`).
+periodic (it tiles without seams: each room face's texture samples it at
+wrapped coordinates, `fakes.room_planes`).
 """
 
 from __future__ import annotations
