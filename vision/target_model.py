@@ -22,7 +22,11 @@ response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
 colour factor (the model's object likelihood inside the box against the
 ring), each against its own usual level. The filters learn every
 `learn_every` confident frames at the compounded rate (sparse updates, as
-ECO). Below `lost` the model does not learn and the target is lost;
+ECO). The correlation filter learns the target at its own peak, not at
+the merged position: the colour response's pull (a face's box drawn down
+onto the neck, which is skin too) would otherwise be learnt into the
+template and pull the next frame further (see `_learn`).
+Below `lost` the model does not learn and the target is lost;
 re-detection then evaluates the model at the last position, on rings of
 windows around it and finally over the whole frame, a bounded number of
 windows per frame, and re-locks only on a candidate whose confidence
@@ -49,6 +53,10 @@ _KERNEL3 = np.ones((3, 3), np.uint8)
 _MAX_CANDIDATES = 8  # outside windows verified per frame while lost
 _RELOCK_INSIDE = 0.8  # share of its box a re-detected candidate must have inside the frame
 _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
+# The filter learns at its own peak unless that lies more than this many cells from the merged one (then it
+# has most likely locked on something else, and the merged position is the better teacher). On the six
+# development sequences the two peaks are 0.12 cells apart at the median, 0.4 at the 99th percentile.
+_OWN_PEAK_CELLS = 1.0
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
 _FINE_Y = np.ascontiguousarray(_FINE_X.T)
 
@@ -198,10 +206,21 @@ class TargetModel:
 
     def _learn(self, image: np.ndarray, rate: float | None = None, patch: np.ndarray | None = None,
                cells: np.ndarray | None = None, xf: np.ndarray | None = None, shift: tuple[float, float] = (0.0, 0.0),
-               scale_shift: int | None = None, frames: int = 1) -> None:
+               scale_shift: int | None = None, frames: int = 1, cf_shift: tuple[float, float] | None = None) -> None:
         """Blend in the target at the current centre. Given the search window's `patch` and its `cells`
         and the target's offset in it (`shift`, cells), they are re-centred instead of cut again.
-        `frames`: the confident frames this update stands for (the learning rates are compounded)."""
+        `frames`: the confident frames this update stands for (the learning rates are compounded).
+
+        `cf_shift` (cells; default `shift`): where the correlation filter learns the target, its own
+        peak. Why not at the merged position, as Staple does: the colour response is a box average of
+        the colour likelihood, flat wherever the box covers the target's colours, so any neighbour of
+        the same colour (a face's neck, a singer's arm) tilts it, and the merged peak sits a fraction of
+        a cell off the filter's (0.12 cells at the median on the development sequences). A filter taught
+        there learns that offset as the target's appearance and peaks there in the next frame, where the
+        colour pulls again: the box walks off the target (girl: 4-14 px below the face's centre, 16 wrong
+        frames). Taught at its own peak, the filter keeps the target's own centre; the colour still moves
+        the reported box and decides when the two disagree by more than `_OWN_PEAK_CELLS`. The colour
+        histograms learn at the merged position as before."""
         first = self._num is None or self._den is None or rate == 1.0
         if patch is None or cells is None:
             patch = self._window(image, self.centre)
@@ -209,7 +228,8 @@ class TargetModel:
             shift, xf = (0.0, 0.0), None
         # Re-centred on the target: by whole cells in space (the window stays put), then by the fraction
         # left in the Fourier domain (window and all, by under half a cell)
-        dx, dy = shift
+        msx, msy = int(round(shift[0])), int(round(shift[1]))  # the colour masks': the merged position
+        dx, dy = shift if cf_shift is None else cf_shift
         sx, sy = int(round(dx)), int(round(dy))
         if sx or sy:
             cells = np.roll(cells, (-sy, -sx), axis=(1, 2))
@@ -234,7 +254,7 @@ class TargetModel:
             self._den *= 1 - r
             den *= r
             self._den += den
-        fg, bg = self._shifted_masks(sx, sy)
+        fg, bg = self._shifted_masks(msx, msy)
         dis = self._distractor_mask() & bg if self._distractors else None
         self.colour.learn(patch, fg, bg, dis, rate=1.0 if first else 1.0 - (1.0 - self.colour.learning_rate) ** frames)
         if self.scaler is not None:
@@ -310,9 +330,15 @@ class TargetModel:
         merged = (1.0 - m) * cf + m * col
         py, px = np.unravel_index(int(np.argmax(merged)), merged.shape)
         wc, hc = self.cells
-        fy, fx = self._refine(cf, col, py, px)
+        fy, fx = self._refine(cf, col, py, px, m)
         dx = px - wc // 2 + fx
         dy = py - hc // 2 + fy
+        # the filter's own peak (where it learns, see _learn), unless it is far from the merged one
+        cy, cx = np.unravel_index(int(np.argmax(cf)), cf.shape)
+        gy, gx = self._refine(cf, col, cy, cx, 0.0)
+        own = (cx - wc // 2 + gx, cy - hc // 2 + gy)
+        if math.hypot(own[0] - dx, own[1] - dy) > _OWN_PEAK_CELLS:
+            own = (dx, dy)
         if self.cfg.colour_centre > 0:
             mx, my = self._colour_centre(dx, dy)
             dx += self.cfg.colour_centre * mx
@@ -321,7 +347,7 @@ class TargetModel:
         new = (centre[0] + dx * step, centre[1] + dy * step)
         colour = self._seen_colour(patch, dx, dy)
         conf = self._confidence(psr, colour)
-        return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col, float(merged[py, px]))
+        return _Found(new, conf, psr, colour, patch, cells, zf, (dx, dy), col, float(merged[py, px]), own)
 
     def _seen_colour(self, patch: np.ndarray, dx: float, dy: float) -> float:
         """The confidence's colour score: the mean object likelihood over the box at offset (dx, dy) cells,
@@ -344,16 +370,17 @@ class TargetModel:
         lik = self.colour.seen_likelihood(patch, (xa, ya, xb, yb))
         return float(lik.sum(dtype=np.float64)) / (ow * oh)  # outside the window counts 0, as in the box filter
 
-    def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int) -> tuple[float, float]:
+    def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int, m: float) -> tuple[float, float]:
         """Sub-cell peak: the CF response interpolated by its Fourier series (exact for a band-limited
-        map) and the colour response bilinearly, merged, on a grid of 1/8 cell round the cell peak."""
+        map) and the colour response bilinearly, merged with colour weight `m` (0: the CF alone), on a
+        grid of 1/8 cell round the cell peak."""
         hc, wc = cf.shape
         spec = self._spec * self._half_shift  # the centred response's spectrum
-        fine_cf = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
-        fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
-                             borderMode=cv2.BORDER_REPLICATE)
-        m = self.cfg.merge
-        fine = (1.0 - m) * fine_cf + m * fine_col
+        fine = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
+        if m > 0:
+            fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
+                                 borderMode=cv2.BORDER_REPLICATE)
+            fine = (1.0 - m) * fine + m * fine_col
         j, i = np.unravel_index(int(np.argmax(fine)), fine.shape)
         return float(_FINE[j]), float(_FINE[i])
 
@@ -421,7 +448,7 @@ class TargetModel:
             if self._unlearnt >= self.cfg.learn_every or shift is not None:
                 self._note_distractors(f.colour_map)
                 self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift,
-                            frames=self._unlearnt)
+                            frames=self._unlearnt, cf_shift=f.cf_shift)
                 self._unlearnt = 0
             self.lost_frames = 0
         else:
@@ -582,6 +609,7 @@ class _Found:
     shift: tuple[float, float]  # the target's offset from the window centre, cells
     colour_map: np.ndarray
     peak: float = 1.0  # the merged response's peak
+    cf_shift: tuple[float, float] | None = None  # the CF's own peak's offset, cells (None: as `shift`)
 
 
 _PSR_CAP = 100.0  # a response with no sidelobe to speak of (an unchanged synthetic frame) scores this

@@ -273,3 +273,40 @@ def test_lost_model_does_not_relock_on_a_candidate_mostly_beyond_the_frame_edge(
         if not m.step(scene(250, 120)).lost:
             break
     assert not m.lost and math.dist(m.centre, (250, 120)) < 4.0
+
+
+def head_and_shoulders(cx: int, cy: int, frame: int, noise: list[np.ndarray]) -> np.ndarray:
+    """A face (skin, two eyes and a mouth that turn a little from frame to frame) framed by dark hair,
+    above a neck of the same skin and a white shirt, on the room; camera noise on top."""
+    img = room()
+    skin, hair = (90, 150, 220), (25, 30, 35)
+    cv2.rectangle(img, (cx - 40, cy + 30), (cx + 40, cy + 110), (235, 235, 235), -1)
+    cv2.ellipse(img, (cx, cy + 5), (22, 34), 0, 0, 360, hair, -1)
+    cv2.rectangle(img, (cx - 11, cy + 10), (cx + 11, cy + 48), skin, -1)
+    cv2.ellipse(img, (cx, cy + 2), (14, 19), 0, 0, 360, skin, -1)
+    look = int(round(4 * math.sin(frame / 7.0)))
+    for ex in (-6, 6):
+        cv2.circle(img, (cx + ex + look, cy - 2), 2, (30, 30, 30), -1)
+    cv2.line(img, (cx - 5 + look, cy + 10), (cx + 5 + look, cy + 10), (40, 40, 120), 2)
+    return cv2.add(img, noise[frame % len(noise)], dtype=cv2.CV_8U)
+
+
+def test_the_face_box_does_not_walk_down_onto_the_neck_of_the_same_colour():
+    """The colour response (a box average of the colour likelihood) is tilted by a neighbour of the
+    target's colour, here the neck below the face; a filter learnt at the merged peak took that tilt in
+    as the target's look and the box walked down frame after frame (as on the real `girl` sequence:
+    4-14 px low). Learnt at its own peak, the filter keeps the face's centre."""
+    rng = np.random.default_rng(3)
+    noise = [rng.normal(0, 8, (240, 320, 3)).astype(np.int16) for _ in range(16)]
+    cx, cy = 160, 90
+    box = Rect(cx - 17, cy - 30, 35, 55)  # the face and its hair; its centre is 3 px above (cx, cy)
+    m = TargetModel(ModelConfig(), head_and_shoulders(cx, cy, 0, noise), box)
+    low = []
+    for i in range(1, 601):
+        x, y = int(round(160 + 40 * math.sin(i / 15.0))), int(round(90 + 8 * math.sin(i / 9.0)))
+        st_ = m.step(head_and_shoulders(x, y, i, noise))
+        assert not st_.lost
+        low.append(st_.centre[1] - (y - 3))
+    # learnt at the merged peak: 1.3 px low over the first 100 frames, 5.6 over the last 200, 7.0 at worst;
+    # at its own peak: 1.1 over the last 200, 2.7 at worst
+    assert float(np.mean(low[-200:])) < 2.5 and max(low) < 4.0
