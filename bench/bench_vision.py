@@ -30,6 +30,7 @@ itself there:
     .venv/bin/python bench/bench_vision.py             # ~3 min on 2 cores
     .venv/bin/python bench/bench_vision.py --quick     # 40 frames a sequence
     .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
+    .venv/bin/python bench/bench_vision.py --wrong     # also every wrong real frame (centre error, sizes)
 
 One OpenCV thread (cv2.setNumThreads(1)), as on a small robot computer.
 Nothing here is a timed assertion; the numbers go into
@@ -210,6 +211,7 @@ class Score:
     confidence: list[tuple[float, bool]] = field(default_factory=list)  # per scored frame: (confidence, right)
     features: list[tuple[list[float], bool]] = field(default_factory=list)  # per scored frame with a model step
     hidden: list[float] = field(default_factory=list)  # the followed row's confidence on each hidden frame
+    misses: list[tuple] = field(default_factory=list)  # per wrong frame: miss_row(...)
 
     @property
     def success(self) -> float:
@@ -352,6 +354,9 @@ def run_ours(seq: Sequence) -> Score:
         score.total += 1
         right = f is not None and f.box.iou(truth) >= 0.5
         score.hits += right
+        if not right:
+            score.misses.append(miss_row(i, None if f is None else f.box, truth,
+                                         0.0 if f is None or f.predicted else float(f.confidence)))
         score.trusted.append((not is_lost(per, cfg.model.lost), right))
         score.confidence.append((0.0 if f is None or f.predicted else float(f.confidence), right))
         st = pipe.model.last if pipe.model is not None else None
@@ -363,6 +368,19 @@ def run_ours(seq: Sequence) -> Score:
                                    right))
         prev = st
     return score
+
+
+def miss_row(frame: int, box: Rect | None, truth: Rect, confidence: float) -> tuple:
+    """One wrong frame, for `--wrong`: frame, IoU, centre error x and y (px, ours minus the truth's, +y
+    down), confidence, our box and the truth's (w x h), and the IoU our box would have at the truth's
+    centre (near 1: the centre is what is wrong; low: the size or the aspect is)."""
+    if box is None:
+        return (frame, 0.0, float("nan"), float("nan"), confidence, "-", f"{truth.w}x{truth.h}", float("nan"))
+    ex = (box.x + box.w / 2.0) - (truth.x + truth.w / 2.0)
+    ey = (box.y + box.h / 2.0) - (truth.y + truth.h / 2.0)
+    at = Rect(int(round(truth.x + truth.w / 2.0 - box.w / 2.0)), int(round(truth.y + truth.h / 2.0 - box.h / 2.0)),
+              box.w, box.h)
+    return (frame, box.iou(truth), ex, ey, confidence, f"{box.w}x{box.h}", f"{truth.w}x{truth.h}", at.iou(truth))
 
 
 def run_opencv(seq: Sequence, make) -> Score:
@@ -407,7 +425,7 @@ def ensure_contrib(argv: list[str]) -> int | None:
     return subprocess.call([str(py), str(Path(__file__).resolve()), *argv], env=env)
 
 
-def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
+def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool = False) -> None:
     makers = {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
     rows, pooled = [], {"ours": [], "KCF": [], "CSRT": []}
     means = {k: [] for k in pooled}
@@ -416,6 +434,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     confs: list[tuple[float, bool]] = []
     feats: list[tuple[str, list[float], bool]] = []
     hidden_conf: dict[str, list[float]] = {}
+    misses: list[tuple] = []
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
         scores = {"ours": run_ours(seq)}
@@ -426,6 +445,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
         rows.append((seq.name, f"{w}x{h}", len(seq.frames), o.success, o.median_ms, k.success, k.median_ms,
                      c.success, c.median_ms, c.median_ms / o.median_ms, k.median_ms / o.median_ms, o.lost))
         if seq.real:
+            misses += [(seq.name, *m) for m in o.misses]
             lost_total += o.lost
             calib += o.trusted
             confs += o.confidence
@@ -470,6 +490,11 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence]) -> None:
     print(separation(confs, threshold, hidden))
     for line in learnt_confidence(feats):
         print(line)
+    if wrong:
+        table("Wrong real frames (ours, IoU < 0.5): centre error in px (ours minus the truth's, +y down), and the "
+              "IoU our box would have at the truth's centre", [
+                  "sequence", "frame", "IoU", "centre error x", "centre error y", "confidence", "box", "truth",
+                  "IoU at the truth's centre"], misses)
 
 
 def learnt_confidence(feats: list[tuple[str, list[float], bool]]) -> list[str]:
@@ -551,6 +576,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sequences", type=Path, default=None, help="folder of OTB-style sequences "
                     "(default: ../shared/data/sequences beside the repository)")
     ap.add_argument("--micro", action="store_true", help="also the synthetic acquisition/tracked-step/memory tables")
+    ap.add_argument("--wrong", action="store_true", help="also list every wrong real frame (IoU < 0.5): centre "
+                    "error, confidence, sizes")
     ap.add_argument("--here", action="store_true", help="never switch to bench/.venv (no KCF/CSRT without contrib)")
     args = ap.parse_args(argv)
     if not args.here:
@@ -563,7 +590,7 @@ def main(argv: list[str] | None = None) -> int:
     if hasattr(cv2, "TrackerCSRT_create"):
         root = args.sequences or default_sequences()
         limit = 40 if args.quick else None
-        bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120))
+        bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120), args.wrong)
     else:
         print("\n(OpenCV contrib trackers not in this environment: run without --here)")
     if args.micro:

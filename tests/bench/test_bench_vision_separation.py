@@ -47,3 +47,17 @@ def test_pasted_occluder_hides_the_target_frames_it_covers_and_scores_the_rest()
     # a target moving 2 px a frame leaves the 1.6x box within a few frames: those are covered, not hidden
     assert 0 < len(b.hidden) < OCCLUDER_FRAMES and min(b.hidden) == n // 2
     assert all(b.truth[i] is None for i in range(n // 2, n // 2 + OCCLUDER_FRAMES))
+
+
+def test_a_wrong_frame_row_says_whether_the_centre_or_the_size_is_wrong():
+    from bench.bench_vision import miss_row
+    from vision.types import Rect
+
+    truth = Rect(10, 10, 20, 40)
+    low = miss_row(7, Rect(10, 24, 20, 40), truth, 0.8)  # right size, 14 px too low
+    assert low[:2] == (7, truth.iou(Rect(10, 24, 20, 40))) and low[1] < 0.5
+    assert low[2:5] == (0.0, 14.0, 0.8) and low[5:7] == ("20x40", "20x40") and low[7] == 1.0
+    small = miss_row(8, Rect(15, 20, 10, 20), truth, 0.9)  # centred, half the size
+    assert small[2:4] == (0.0, 0.0) and small[7] == small[1] < 0.5
+    none = miss_row(9, None, truth, 0.0)
+    assert none[1] == 0.0 and none[5] == "-" and math.isnan(none[2])
