@@ -129,12 +129,18 @@ class ModelConfig:
     psr_fall: float = spec(1.0, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
                            "target counts as fully seen (1: the confidence falls as soon as either drops below "
                            "its usual level, so it ranks frames instead of saturating)")
+    psr_drop: float = spec(0.3, gt=0.0, le=1.0, doc="a PSR that falls in one frame below this share of the "
+                           "previous frame's (capped at twice `psr_full`) scales the confidence down by the shortfall: "
+                           "an occluder arrives in one frame, blur and turns take several (real sequences: right "
+                           "frames fall to 0.40 at most, a pasted occluder's first frame to 0.16-0.45)")
     confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
                                   "the confident frames")
     lost: float = spec(0.18, ge=0.0, le=1.0, doc="confidence below which the target is lost (one default for all "
                        "the development sequences; success holds from 0.14 to 0.22; its split of right and wrong "
                        "frames: bench/bench_vision.py)")
-    relock: float = spec(0.27, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
+    relock: float = spec(0.35, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
+    reach: float = spec(0.1, gt=0.0, doc="a re-detected target must lie within this many of its larger sides per "
+                        "lost frame (at least half a side) of where it was last seen")
     redetect_windows: int = spec(4, ge=1, le=64, doc="windows evaluated per frame while the target is lost")
     distractor_weight: float = spec(1.0, ge=0.0, doc="weight of look-alike regions near the target in the "
                                     "background histogram")

@@ -144,6 +144,8 @@ class TargetModel:
         self._frames = 0
         self._unlearnt = 0  # confident frames since the filters last learnt
         self._candidates: Iterator[tuple[float, float]] | None = None
+        self._prev_psr: float | None = None  # the last tracked frame's PSR (None: none since the last loss)
+        self._seen = self.centre  # where the target was last seen (confident), the centre of re-detection's reach
         self._tentative: tuple[float, float] | None = None
         self._distractors: list[tuple[int, int]] = []
         self.last = ModelStep(self.box, self.centre, 1.0, math.inf, 1.0, False)
@@ -410,6 +412,24 @@ class TargetModel:
         return (psr / max(ref * self.cfg.psr_fall, 1e-6),
                 colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
 
+    def _fall(self, psr: float) -> float:
+        """0..1: how far the PSR fell below `psr_drop` of the previous tracked frame's, in this one frame.
+
+        Why: the usual-level ratios alone cannot tell an occluder from blur.
+        A blurred deer's PSR sinks to a fifth of its usual level over a few
+        frames while its colours stay hers (right, confidence 0.22); an
+        occluder whose colours happen to match the singer's (0.87 of hers)
+        takes her PSR from 33 to 5 in a single frame and scored the same
+        (0.22, above `lost`, so the filters learnt it and never let go). The
+        previous PSR is capped at twice `psr_full`, so a still synthetic scene
+        (PSR 100) whose target starts to move does not count as a fall.
+        """
+        prev = self._prev_psr
+        if prev is None or not math.isfinite(prev) or not math.isfinite(psr):
+            return 1.0
+        ref = min(prev, 2.0 * self.cfg.psr_full) * self.cfg.psr_drop
+        return min(1.0, psr / ref) if ref > 1e-6 else 1.0
+
     def _note_confident(self, psr: float, colour: float, weight: float = 1.0) -> None:
         """The usual levels follow a confident frame, weighted by its confidence (0..1).
 
@@ -436,9 +456,12 @@ class TargetModel:
         if self.lost:
             return self._search(image, candidates)
         f = self._evaluate(image, self.centre)
+        f.confidence *= self._fall(f.psr)
+        self._prev_psr = f.psr
         ratios = self._ratios(f.psr, f.colour)  # against the levels before this frame counts
         self.centre = self._clamp(f.centre)
         if f.confidence >= self.cfg.lost:
+            self._seen = self.centre
             self._note_confident(f.psr, f.colour, f.confidence)
             shift = self._rescale(image)
             self._unlearnt += 1
@@ -509,6 +532,7 @@ class TargetModel:
     def _lose(self) -> None:
         self.lost = True
         self.lost_frames = 1
+        self._prev_psr = None
         self._candidates = self._search_centres()
         self._tentative = None
 
@@ -548,6 +572,8 @@ class TargetModel:
             # border pixels, on which look-alikes score well (real sequences with a pasted occluder: the
             # false re-locks on deer, singer1 and tiger1 were all boxes 50-72 % inside the frame)
             conf = f.confidence if self._inside(at) >= _RELOCK_INSIDE else min(f.confidence, cfg.relock * 0.999)
+            if not self._within_reach(at):
+                conf = min(conf, cfg.relock * 0.999)
             if best is None or conf > best[1]:
                 best = (at, conf, f.psr, f.colour, f.peak)
             if conf >= cfg.relock:
@@ -562,6 +588,8 @@ class TargetModel:
                 self.lost = False
                 self.lost_frames = 0
                 self._tentative = None
+                self._prev_psr = psr
+                self._seen = new
                 self._rescale(image)
                 self._learn(image)
                 self._unlearnt = 0
@@ -574,6 +602,21 @@ class TargetModel:
                               *self._ratios(psr, colour), peak)
         return self.last
 
+
+    def _within_reach(self, at: tuple[float, float]) -> bool:
+        """A re-detected candidate lies where the target can have gone since it was last seen: within
+        `reach` of its larger side per lost frame (at least half a side) of that position.
+
+        Why: the whole-frame search finds look-alikes anywhere, and a still one
+        passes the two-frame check as well as the target would (real girl
+        sequence with a pasted occluder: the dark chair back, 1.8 box sides
+        from her hidden face, matched her hair and face at confidence 0.57 on
+        her third hidden frame, and the model followed the chair for good).
+        The reach grows with every lost frame, so a target that went far is
+        still found, only later."""
+        w, h = self.size
+        reach = max(w, h) * max(0.5, self.cfg.reach * self.lost_frames)
+        return math.hypot(at[0] - self._seen[0], at[1] - self._seen[1]) <= reach
 
     def _inside(self, centre: tuple[float, float]) -> float:
         """Share of the model's box at `centre` (unclipped) that lies inside the frame."""

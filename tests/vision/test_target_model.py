@@ -141,13 +141,59 @@ def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocki
         m.step(room())
     assert m.lost
     relocked_at = None
-    for i in range(60):  # the target is back far from where it was lost; the search widens to it
+    # the target is back far from where it was lost (219 px, 5.9 of its sides); the search widens to it,
+    # and the reach (`reach` sides per lost frame) lets it re-lock there after about 59 lost frames
+    for i in range(150):
         st_ = m.step(scene(250, 180))
         if not st_.lost:
             relocked_at = i
             break
     assert relocked_at is not None and relocked_at >= 1  # verified on a second frame first
     assert math.dist(m.centre, (250, 180)) < 4.0
+
+
+def test_lost_model_does_not_relock_on_a_look_alike_beyond_its_reach_but_on_the_target_near_it():
+    """While lost, a look-alike (here the target itself) far from where the target was last seen is not
+    re-locked on before the target can have got there (`reach` of its larger side per lost frame); the
+    target coming back out from behind the occluder, near where it went, is re-locked on at once."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
+    for i in range(1, 8):
+        m.step(scene(60 + i, 60))
+    for _ in range(2):
+        m.step(room())
+    assert m.lost
+    for _ in range(20):  # 219 px away: 5.9 sides, out of reach for the first 59 lost frames
+        st_ = m.step(scene(250, 180))
+        assert st_.lost and st_.confidence < cfg.lost
+    for i in range(6):
+        if not m.step(scene(72, 62)).lost:
+            break
+    assert not m.lost
+    for _ in range(3):
+        st_ = m.step(scene(72, 62))
+    assert not st_.lost and math.dist(m.centre, (72, 62)) < 4.0
+
+
+def test_an_occluder_of_the_targets_own_colours_is_lost_on_the_frame_its_psr_collapses():
+    """A patch of the target's own pixels, shuffled (all its colours, none of its shape), in front of it:
+    the colour score stays the target's, the PSR falls to a fifth in one frame. The fall alone puts the
+    frame below `lost` (`psr_drop`), so the patch is never learnt; by the usual levels alone it scored
+    0.21, above `lost`, and was learnt and followed with a rising confidence."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 10):
+        assert not m.step(scene(100 + i, 120)).lost
+    for _ in range(5):
+        assert not m.step(scene(110, 120)).lost
+    cover = scene(110, 120)
+    rng = np.random.default_rng(3)
+    pix = cover[102:139, 92:129].reshape(-1, 3)
+    cover[70:170, 60:160] = pix[rng.integers(0, len(pix), 100 * 100)].reshape(100, 100, 3)
+    for _ in range(3):
+        st_ = m.step(cover)
+        assert st_.lost and st_.confidence < cfg.lost
+        assert st_.colour_ratio > 0.8  # the colours are the target's: the fall of the PSR is what says so
 
 
 def test_box_stays_inside_the_image_when_the_target_leaves_it():
@@ -266,7 +312,7 @@ def test_lost_model_does_not_relock_on_a_candidate_mostly_beyond_the_frame_edge(
     for _ in range(2):
         m.step(room())
     assert m.lost
-    for _ in range(40):  # the ball half out of the right edge (its centre 4 px inside)
+    for _ in range(100):  # the ball half out of the right edge (its centre 4 px inside; in reach after 69)
         st_ = m.step(scene(316, 120))
         assert st_.lost and st_.confidence < cfg.lost
     for i in range(60):
