@@ -138,7 +138,7 @@ class ModelConfig:
     lost: float = spec(0.18, ge=0.0, le=1.0, doc="confidence below which the target is lost (one default for all "
                        "the development sequences; success holds from 0.14 to 0.22; its split of right and wrong "
                        "frames: bench/bench_vision.py)")
-    relock: float = spec(0.35, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
+    relock: float = spec(0.32, ge=0.0, le=1.0, doc="confidence a re-detected candidate needs, twice in a row")
     reach: float = spec(0.1, gt=0.0, doc="a re-detected target must lie within this many of its larger sides per "
                         "lost frame (at least half a side) of where it was last seen")
     redetect_windows: int = spec(4, ge=1, le=64, doc="windows evaluated per frame while the target is lost")
