@@ -30,7 +30,10 @@ Below `lost` the model does not learn and the target is lost;
 re-detection then evaluates the model at the last position, on rings of
 windows around it and finally over the whole frame, a bounded number of
 windows per frame, and re-locks only on a candidate whose confidence
-reaches `relock` in two consecutive frames at about the same place.
+reaches `relock` in two consecutive frames at about the same place, within
+reach of where the target was last seen (see `_within_reach`). A PSR that
+collapses in one frame (an occluder arriving) scales the confidence down
+(see `_fall`), so an occluder of the target's colours is not learnt.
 """
 
 from __future__ import annotations
