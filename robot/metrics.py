@@ -188,8 +188,25 @@ def format_summary(s: dict[str, Any]) -> str:
         return "n/a" if v is None else f"{v:.{nd}f}{unit}"
 
     de, be = s["distance_error_m"], s["bearing_error_deg"]
+    lines = [f"exit: {s['exit_reason']}"]
+    if "network" not in s:
+        lines += _follow_lines(s, de, be, f)
+    else:  # behaviour.type: navigate follows nobody: its distance lines would mean nothing (the JSON keeps them)
+        n = s["network"]
+        lines.append(f"network {n['network']}, robot {n['robot']}: heard {n['heard']} messages, sent {n['sent']}, "
+                     f"rejected {n['rejected']}; arrived at {', '.join(n['arrived']) or 'no call'}"
+                     + (f"; on route {'-'.join(n['route'])}" if n["route"] else ""))
+    lines += [
+        f"ticks: {s['ticks']}, overrun: {s['overruns']}",
+    ]
+    if "time_factor" in s:
+        lines.append(f"simulated {f(s.get('sim_time_s'), ' s', 1)} in {f(s.get('wall_time_s'), ' s', 1)} "
+                     f"wall ({f(s['time_factor'], 'x', 1)} real time)")
+    return "\n".join(lines)
+
+
+def _follow_lines(s: dict[str, Any], de: dict, be: dict, f: Callable[..., str]) -> list[str]:
     lines = [
-        f"exit: {s['exit_reason']}",
         f"time to first acquisition: {f(s['time_to_acquire_s'], ' s')}",
         f"distance error while following: mean {f(de['mean'], ' m')}, median {f(de['median'], ' m')}, "
         f"p95 {f(de['p95'], ' m')}, worst {f(de['max'], ' m')}; within tolerance {s['within_tolerance_share'] * 100:.0f} %",
@@ -207,18 +224,7 @@ def format_summary(s: dict[str, Any]) -> str:
             lines.append(f"  target at {b['speed_min_mps']:.2f}{top} m/s ({b['samples']} samples): distance error "
                          f"median {f(b['median_m'], ' m')}, mean signed {f(b['mean_signed_m'], ' m', 3)}, "
                          f"within tolerance {b['within_tolerance_share'] * 100:.0f} %")
-    if "network" in s:  # behaviour.type: navigate
-        n = s["network"]
-        lines.append(f"network {n['network']}, robot {n['robot']}: heard {n['heard']} messages, sent {n['sent']}, "
-                     f"rejected {n['rejected']}; arrived at {', '.join(n['arrived']) or 'no call'}"
-                     + (f"; on route {'-'.join(n['route'])}" if n["route"] else ""))
-    lines += [
-        f"ticks: {s['ticks']}, overrun: {s['overruns']}",
-    ]
-    if "time_factor" in s:
-        lines.append(f"simulated {f(s.get('sim_time_s'), ' s', 1)} in {f(s.get('wall_time_s'), ' s', 1)} "
-                     f"wall ({f(s['time_factor'], 'x', 1)} real time)")
-    return "\n".join(lines)
+    return lines
 
 
 class StopLatency:

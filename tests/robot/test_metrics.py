@@ -138,3 +138,13 @@ def test_stop_latency_hazard_shortcut_agrees_with_casting_every_ray():
                 assert h == slow.hazard(), (x, y, th)
                 seen.add(h)
     assert seen == {True, False}
+
+
+def test_a_navigating_robot_s_summary_has_its_network_line_and_no_following_lines():
+    s = _run([(True, 40, 0.3)] * 4)
+    s["network"] = {"network": "building", "robot": "r1", "heard": 12, "sent": 3, "rejected": 0,
+                    "arrived": ["C-1"], "route": ["D", "C"]}
+    text = format_summary(s)
+    assert "robot r1: heard 12 messages" in text and "arrived at C-1; on route D-C" in text
+    assert "distance error" not in text and "time to first acquisition" not in text and "times lost" not in text
+    assert "ticks:" in text and "distance error" in format_summary({k: v for k, v in s.items() if k != "network"})
