@@ -330,7 +330,11 @@ class Loop:
     def _hold_stale(self, now: float, t0: float, frame: Frame | None, reason: StopReason) -> TickRecord:
         """A tick while an input already reported stale stays stale: stop, decide nothing, raise nothing."""
         self._stop_all()
-        state = self.base.state()
+        return self._held_record(now, t0, self.base.state(), frame, reason)
+
+    def _held_record(self, now: float, t0: float, state: BaseState, frame: Frame | None,
+                     reason: StopReason) -> TickRecord:
+        """Count a tick that sent stop instead of deciding, and say so in its record."""
         st = self.stats
         st.ticks += 1
         st.withheld += 1
@@ -350,15 +354,8 @@ class Loop:
                     dev.stop()
                 except Exception as stop_exc:  # the failing device may be this one
                     log.debug("%s: stop failed while held (%s)", dev.name, stop_exc)
-        st = self.stats
-        st.ticks += 1
-        st.withheld += 1
-        compute = self._perf() - t0
-        st.compute_total_s += compute
-        st.worst_compute_s = max(st.worst_compute_s, compute)
         state = self._last_state if self._last_state is not None else BaseState(timestamp=self._start or now)
-        return TickRecord(now, self.behaviour.state_name, self._last_percept, state, STOP, compute, False, None,
-                          StopReason.EXCEPTION)
+        return self._held_record(now, t0, state, None, StopReason.EXCEPTION)
 
     def _send(self, now: float, frame: Frame | None, state: BaseState,
               command: Command) -> tuple[StopReason | None, bool]:

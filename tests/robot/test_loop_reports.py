@@ -23,8 +23,9 @@ from tests.robot.test_loop import _robot, _run
 from tests.robot.test_loop_safety import _moving, _stall, _stopped, _tick_once
 
 
-def _supervise(robot, loop, seconds: float) -> tuple[list[SafetyStop], list, list[bool]]:
-    """Tick for `seconds` as the fault soak's supervisor does: carry on after a SafetyStop."""
+def _supervise(robot, loop, seconds: float, carry_on: type[Exception] = SafetyStop
+               ) -> tuple[list[Exception], list, list[bool]]:
+    """Tick for `seconds` as the fault soak's supervisor does: carry on after a SafetyStop (or any `carry_on`)."""
     period = loop.limits.period
     end = robot.clock.now() + seconds
     next_tick = robot.clock.now()
@@ -35,7 +36,7 @@ def _supervise(robot, loop, seconds: float) -> tuple[list[SafetyStop], list, lis
         if now >= next_tick - 1e-9:
             try:
                 records.append(loop.tick(now))
-            except SafetyStop as exc:
+            except carry_on as exc:
                 stops.append(exc)
                 records.append(None)
             assert not (loop.halted and _moving(robot)), f"moving while halted at {now:.3f} s"
@@ -159,25 +160,6 @@ def test_a_stall_the_watchdog_reported_is_not_reported_again_by_the_late_tick(tm
         assert len(reports) == 1 and "stalled" in reports[0], reports
 
 
-def _supervise_errors(robot, loop, seconds: float) -> tuple[list[Exception], list]:
-    """The soak's supervisor again, carrying on after any exception out of a tick (as a REPL or bench would)."""
-    period = loop.limits.period
-    end = robot.clock.now() + seconds
-    next_tick = robot.clock.now()
-    errors, records = [], []
-    while robot.clock.now() < end:
-        now = robot.runner.step()
-        if now >= next_tick - 1e-9:
-            try:
-                records.append(loop.tick(now))
-            except Exception as exc:
-                errors.append(exc)
-                records.append(None)
-            assert not (loop.halted and _moving(robot)), f"moving while halted at {now:.3f} s"
-            next_tick += period
-    return errors, records
-
-
 @pytest.mark.parametrize("device", ["base", "camera"])
 def test_a_device_that_keeps_failing_is_reported_once_held_stopped_and_its_return_logged_once(
         tmp_path: Path, caplog, device) -> None:
@@ -188,7 +170,7 @@ def test_a_device_that_keeps_failing_is_reported_once_held_stopped_and_its_retur
         _run(robot, loop, 5.9)
         assert _moving(robot)
         with caplog.at_level(logging.INFO, logger="robot.loop"):
-            errors, records = _supervise_errors(robot, loop, 2.5)
+            errors, records, _ = _supervise(robot, loop, 2.5, Exception)
         assert len(errors) == 1 and isinstance(errors[0], DeviceError), errors
         first = records.index(None)
         failing = [r for r in records[first + 1:] if r is not None and r.now < 8.0]
@@ -197,7 +179,7 @@ def test_a_device_that_keeps_failing_is_reported_once_held_stopped_and_its_retur
         backs = [r.getMessage() for r in caplog.records if "ran through again" in r.getMessage()]
         assert len(backs) == 1 and "DeviceError" in backs[0], backs
         assert all(r.levelno < logging.WARNING for r in caplog.records if r.name == "robot.loop")
-        errors, records = _supervise_errors(robot, loop, 1.5)
+        errors, records, _ = _supervise(robot, loop, 1.5, Exception)
         assert errors == [] and not loop.halted and records[-1].held is None
         assert _moving(robot)  # following again
 
@@ -208,7 +190,7 @@ def test_a_second_failure_after_the_device_came_back_is_a_new_report(tmp_path: P
     with robot:
         loop = robot.make_loop()
         _run(robot, loop, 5.9)
-        errors, _ = _supervise_errors(robot, loop, 5.0)
+        errors, _, _ = _supervise(robot, loop, 5.0, Exception)
         assert len(errors) == 2, errors
         assert loop.stats.stop_codes == [StopReason.EXCEPTION, StopReason.EXCEPTION]
 
@@ -220,6 +202,6 @@ def test_a_different_error_while_one_is_held_is_raised(tmp_path: Path) -> None:
     with robot:
         loop = robot.make_loop()
         _run(robot, loop, 5.9)
-        errors, _ = _supervise_errors(robot, loop, 1.5)
+        errors, _, _ = _supervise(robot, loop, 1.5, Exception)
         texts = [str(e) for e in errors]
         assert len(errors) >= 2 and any("base" in t for t in texts) and any("camera" in t for t in texts), texts
