@@ -93,12 +93,7 @@ class ZenohBus:
 
         import zenoh
 
-        for s in self._subs:
-            try:
-                s.undeclare()
-            except Exception:  # pragma: no cover - closing anyway
-                pass
-        self.session.close()
+        self._close_session()
         cfg, index, peers, base = self._where
         self.session = zenoh.open(zenoh_config(cfg, index, peers, base, cut_with))
         self._subs = [self.session.declare_subscriber(k, h) for k, h in self._wanted]
@@ -136,6 +131,9 @@ class ZenohBus:
         self._subs.append(self.session.declare_subscriber(*wanted))
 
     def close(self) -> None:
+        self._close_session()
+
+    def _close_session(self) -> None:
         for s in self._subs:
             try:
                 s.undeclare()

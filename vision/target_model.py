@@ -303,17 +303,24 @@ class TargetModel:
         self._lik = lik
         return cf, col, _psr(cf)
 
-    def _colour_centre(self, dx: float, dy: float) -> tuple[float, float]:
-        """One mean-shift step on the object likelihood inside the box at offset (dx, dy) cells: the
-        offset (cells) of the box's colour mass centre. A correlation filter lags a target moving over a
-        still background (the background in its window matches where it was); the colour mass does not."""
-        lik = self._lik
+    def _object_box_at(self, dx: float, dy: float) -> tuple[tuple[int, int, int, int], tuple[float, float]]:
+        """The object's box (x0, y0, x1, y1 px in the window, clipped) centred at offset (dx, dy) cells, and
+        that centre (px)."""
         tw, th = self.tsize
         c = self.cfg.cell
         ow, oh = self._obj
         cx, cy = (tw - 1) / 2.0 + dx * c, (th - 1) / 2.0 + dy * c
         x0, y0 = int(round(cx - (ow - 1) / 2.0)), int(round(cy - (oh - 1) / 2.0))
-        xa, ya, xb, yb = max(0, x0), max(0, y0), min(tw, x0 + ow), min(th, y0 + oh)
+        return (max(0, x0), max(0, y0), min(tw, x0 + ow), min(th, y0 + oh)), (cx, cy)
+
+    def _colour_centre(self, dx: float, dy: float) -> tuple[float, float]:
+        """One mean-shift step on the object likelihood inside the box at offset (dx, dy) cells: the
+        offset (cells) of the box's colour mass centre. A correlation filter lags a target moving over a
+        still background (the background in its window matches where it was); the colour mass does not."""
+        lik = self._lik
+        (xa, ya, xb, yb), (cx, cy) = self._object_box_at(dx, dy)
+        ow, oh = self._obj
+        c = self.cfg.cell
         if xb - xa < 2 or yb - ya < 2:
             return 0.0, 0.0
         w = lik[ya:yb, xa:xb] - 0.5
@@ -364,15 +371,11 @@ class TargetModel:
         it scored as well as the target did (real sequences with a pasted
         occluder: 14 of 53 hidden frames below `lost`; with this score 37).
         """
-        tw, th = self.tsize
-        c = self.cfg.cell
-        ow, oh = self._obj
-        cx, cy = (tw - 1) / 2.0 + dx * c, (th - 1) / 2.0 + dy * c
-        x0, y0 = int(round(cx - (ow - 1) / 2.0)), int(round(cy - (oh - 1) / 2.0))
-        xa, ya, xb, yb = max(0, x0), max(0, y0), min(tw, x0 + ow), min(th, y0 + oh)
+        (xa, ya, xb, yb), _ = self._object_box_at(dx, dy)
         if xb <= xa or yb <= ya:
             return 0.0
         lik = self.colour.seen_likelihood(patch, (xa, ya, xb, yb))
+        ow, oh = self._obj
         return float(lik.sum(dtype=np.float64)) / (ow * oh)  # outside the window counts 0, as in the box filter
 
     def _refine(self, cf: np.ndarray, col: np.ndarray, py: int, px: int, m: float) -> tuple[float, float]:
