@@ -488,22 +488,29 @@ class FollowBehaviour(Behaviour):
         share = min(1.0, max(0.0, -error / c.chase_ramp))
         cap = c.max_reverse + share * (self.chase_reverse - c.max_reverse)
         cap = max(cap, min(self.chase_reverse, -self.target_range_rate + c.distance_pid.kp * max(0.0, -error)))
-        behind = self._nearest_behind(state)
-        if behind is not None:
-            decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
-            room = max(0.0, behind - c.obstacle.stop_distance - c.obstacle.clear_margin)
-            cap = min(cap, max(c.max_reverse, math.sqrt(2.0 * decel * room)))
-        return cap
+        return self._braked(cap, c.max_reverse, self._nearest_in_cone(state, math.pi))
 
     def _sees_behind(self, state: BaseState) -> bool:
         """A ranger points into the rear cone (with or without an echo now): backing up is not blind."""
         cone = math.radians(self.cfg.obstacle.cone_deg)
         return any(abs(_wrap(r.angle - math.pi)) <= cone for r in state.ranges)
 
-    def _nearest_behind(self, state: BaseState) -> float | None:
+    def _nearest_in_cone(self, state: BaseState, heading: float) -> float | None:
+        """The nearest echo within the obstacle cone about `heading` (0 ahead, pi behind), if any."""
         cone = math.radians(self.cfg.obstacle.cone_deg)
-        near = [r.distance for r in state.ranges if r.distance is not None and abs(_wrap(r.angle - math.pi)) <= cone]
+        near = [r.distance for r in state.ranges
+                if r.distance is not None and abs(_wrap(r.angle - heading)) <= cone]
         return min(near) if near else None
+
+    def _braked(self, cap: float, floor: float, nearest: float | None) -> float:
+        """`cap`, lowered so the base can still brake (at its own deceleration) before the stop distance from
+        `nearest`; never below `floor`, the speed the obstacle rules themselves govern."""
+        if nearest is None:
+            return cap
+        c = self.cfg
+        decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
+        room = max(0.0, nearest - c.obstacle.stop_distance - c.obstacle.clear_margin)
+        return min(cap, max(floor, math.sqrt(2.0 * decel * room)))
 
     def _speed_cap(self, error: float, state: BaseState) -> float:
         """Forward speed limit: the cruise speed (max_v) near the set distance or for a target that is not
@@ -516,17 +523,8 @@ class FollowBehaviour(Behaviour):
         cap = c.max_v + share * (self.chase_v - c.max_v)
         if error > 0:
             cap = max(cap, min(self.chase_v, self.target_range_rate + c.distance_pid.kp * error))
-        ahead = self._nearest_ahead(state)
-        if ahead is not None:
-            decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
-            room = max(0.0, ahead - c.obstacle.stop_distance - c.obstacle.clear_margin)
-            cap = min(cap, max(c.max_v, math.sqrt(2.0 * decel * room)))
-        return cap
+        return self._braked(cap, c.max_v, self._nearest_in_cone(state, 0.0))
 
-    def _nearest_ahead(self, state: BaseState) -> float | None:
-        cone = math.radians(self.cfg.obstacle.cone_deg)
-        near = [r.distance for r in state.ranges if r.distance is not None and abs(_wrap(r.angle)) <= cone]
-        return min(near) if near else None
 
     def _chasing_track(self) -> bool:
         """Whether to drive toward the predicted track: the target was moving when last seen, not long ago."""
