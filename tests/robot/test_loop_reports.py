@@ -20,7 +20,7 @@ from behaviours.types import STOP
 from core.errors import DeviceError, SafetyStop, StopReason
 from robot.loop import StallWatchdog
 from tests.robot.test_loop import _robot, _run
-from tests.robot.test_loop_safety import _moving, _stall, _stopped, _tick_once
+from tests.robot.test_loop_safety import _moving, _slow_frames, _stall, _stopped, _tick_once
 
 
 def _supervise(robot, loop, seconds: float, carry_on: type[Exception] = SafetyStop
@@ -104,16 +104,7 @@ def test_a_late_tick_is_logged_once_per_run_of_late_ticks(tmp_path: Path, caplog
     with robot:
         loop = robot.make_loop()
         _run(robot, loop, 1.5)
-        real = loop.perception.process
-        slow = {"left": 0}
-
-        def maybe_slow(*a, **k):
-            if slow["left"]:
-                slow["left"] -= 1
-                _stall(robot, 1.5 * loop.limits.period)
-            return real(*a, **k)
-
-        loop.perception.process = maybe_slow  # type: ignore[method-assign]
+        slow = _slow_frames(robot, loop)
         with caplog.at_level(logging.WARNING, logger="robot.loop"):
             slow["left"] = 3
             for _ in range(6):

@@ -42,6 +42,21 @@ def _stall(robot, seconds: float) -> None:
         robot.runner.step()
 
 
+def _slow_frames(robot, loop, left: int = 0) -> dict[str, int]:
+    """Make the next `left` frames' perception take 1.5 periods (simulated); set `["left"]` again for more."""
+    real = loop.perception.process
+    slow = {"left": left}
+
+    def maybe_slow(*a, **k):
+        if slow["left"]:
+            slow["left"] -= 1
+            _stall(robot, 1.5 * loop.limits.period)
+        return real(*a, **k)
+
+    loop.perception.process = maybe_slow  # type: ignore[method-assign]
+    return slow
+
+
 # -- observers inside the guard ----------------------------------------------------------------------
 
 
@@ -218,16 +233,7 @@ def test_an_overrunning_tick_sends_stop_instead_of_its_late_command(tmp_path: Pa
         loop = robot.make_loop()
         _run(robot, loop, 1.5)
         assert _moving(robot)
-        real = loop.perception.process
-        slow_once = {"left": 1}
-
-        def slow(*a, **k):
-            if slow_once["left"]:
-                slow_once["left"] -= 1
-                _stall(robot, 1.5 * loop.limits.period)
-            return real(*a, **k)
-
-        loop.perception.process = slow  # type: ignore[method-assign]
+        _slow_frames(robot, loop, 1)
         rec = _tick_once(robot, loop)
         assert abs(rec.command.v) > 0.05 and rec.overrun
         assert _stopped(robot), "the late command was sent"
@@ -243,13 +249,7 @@ def test_three_overruns_in_a_row_stop_the_run_by_default(tmp_path: Path) -> None
     with robot:
         loop = robot.make_loop()
         _run(robot, loop, 1.5)
-        real = loop.perception.process
-
-        def slow(*a, **k):
-            _stall(robot, 1.5 * loop.limits.period)
-            return real(*a, **k)
-
-        loop.perception.process = slow  # type: ignore[method-assign]
+        _slow_frames(robot, loop, 10**6)  # every frame
         ticks0 = loop.stats.ticks
         with pytest.raises(SafetyStop, match="in a row") as err:
             for _ in range(10):
