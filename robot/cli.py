@@ -26,7 +26,7 @@ from typing import Any, Callable, Sequence
 
 from core.errors import ConfigError, RobotError
 from robot.cli_args import bound_numbers, check_outputs
-from robot.extras import missing_extra
+from robot.extras import needs_extra
 
 log = logging.getLogger("robot")
 
@@ -420,13 +420,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from robot.states import states
         return states(args.config, args.overrides, args.format, args.out)
     if args.command == "tune":
-        try:
+        with needs_extra("robot tune", RobotError):  # python-control is the `tune` extra
             from robot.tune import tune
-        except ImportError as exc:  # python-control is the `tune` extra
-            message = missing_extra("robot tune", exc)
-            if message is None:
-                raise
-            raise RobotError(message) from None
         return tune(args.config, args.overrides)
     if args.command == "init":
         from robot.init import init

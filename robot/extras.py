@@ -8,6 +8,9 @@ install rather than shown an ImportError.
 
 from __future__ import annotations
 
+import contextlib
+from typing import Iterator
+
 # top-level module -> the extra that installs it
 EXTRA_OF = {"pymavlink": "mavlink", "pyrealsense2": "realsense", "control": "tune",
             "mcap": "record", "foxglove_schemas_protobuf": "record", "aiohttp": "view", "matplotlib": "plot",
@@ -25,3 +28,15 @@ def missing_extra(what: str, exc: ImportError) -> str | None:
     if extra is None:
         return None
     return f"{what} needs the `{extra}` extra ({lib} is not installed): {install_hint(extra)}"
+
+
+@contextlib.contextmanager
+def needs_extra(what: str, error: type[Exception]) -> Iterator[None]:
+    """Imports inside turn an ImportError an extra would cure into `error` with the install line; others pass."""
+    try:
+        yield
+    except ImportError as exc:
+        message = missing_extra(what, exc)
+        if message is None:
+            raise
+        raise error(message) from None

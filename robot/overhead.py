@@ -429,15 +429,10 @@ def main(args: argparse.Namespace) -> int:
 def _open_recorder(path: str, cfg: OverheadConfig):
     """`--record`: the MCAP writer (robot/overhead_record.py); a missing library names the `record` extra."""
     from core.schema import dump
-    from robot.extras import missing_extra
+    from robot.extras import needs_extra
 
-    try:
+    with needs_extra("robot overhead --record", ConfigError):
         from robot.overhead_record import OverheadRecorder
-    except ImportError as exc:
-        message = missing_extra("robot overhead --record", exc)
-        if message is None:
-            raise
-        raise ConfigError(message) from None
     data = dump(cfg)
     data.pop("source", None)
     return OverheadRecorder(path, data, (cfg.car.length, cfg.car.width), (cfg.table.width, cfg.table.depth))
@@ -445,14 +440,9 @@ def _open_recorder(path: str, cfg: OverheadConfig):
 
 def _open_view(spec: str, cfg: OverheadConfig):
     """`--view`: the live page (robot/view/overhead_page.py); a missing aiohttp names the `view` extra."""
-    from robot.extras import missing_extra
+    from robot.extras import needs_extra
 
-    try:
+    with needs_extra("robot overhead --view", ConfigError):
         import aiohttp  # noqa: F401  (the page's server, imported in its thread)
         from robot.view.overhead_page import open_overhead_view
-    except ImportError as exc:
-        message = missing_extra("robot overhead --view", exc)
-        if message is None:
-            raise
-        raise ConfigError(message) from None
     return open_overhead_view(spec, (cfg.car.length, cfg.car.width))
