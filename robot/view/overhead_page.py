@@ -17,7 +17,6 @@ Routes:
 from __future__ import annotations
 
 import asyncio
-import hmac
 import secrets
 import sys
 import threading
@@ -28,7 +27,7 @@ import numpy as np
 
 from core.errors import ConfigError
 from robot.overhead_record import car_outline
-from robot.view.server import LOOPBACK, STATIC, _dumps, parse_address, serve_app
+from robot.view.server import LOOPBACK, STATIC, _dumps, parse_address, serve_app, token_auth
 from vision.overhead.report import CarReport
 
 
@@ -104,24 +103,10 @@ class OverheadView:
     def _serve(self, ready: threading.Event) -> None:
         from aiohttp import web
 
-        app = web.Application(middlewares=[self._auth()])
+        app = web.Application(middlewares=[token_auth(self)])
         app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
                         web.get("/frame.jpg", self._frame)])
         serve_app(self, app, ready)
-
-    def _auth(self):
-        from aiohttp import web
-
-        @web.middleware
-        async def auth(request, handler):
-            self.requests += 1
-            if self.token is not None:
-                given = request.query.get("token") or request.headers.get("X-Robot-Token", "")
-                if not hmac.compare_digest(given.encode(), self.token.encode()):
-                    return web.json_response({"error": "token required: open the URL printed at start"}, status=403)
-            return await handler(request)
-
-        return auth
 
     async def _index(self, request):
         from aiohttp import web

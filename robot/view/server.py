@@ -237,30 +237,11 @@ class View:
     def _serve(self, ready: threading.Event) -> None:
         from aiohttp import web
 
-        app = web.Application(middlewares=[self._auth])
+        app = web.Application(middlewares=[token_auth(self)])
         app.add_routes([web.get("/", self._index), web.get("/api/state", self._api_state),
                         web.get("/frame.jpg", self._frame), web.post("/api/stop", self._stop), web.post("/api/drive", self._drive),
                         web.post("/api/colour", self._colour), web.post("/api/colour/save", self._save)])
         serve_app(self, app, ready)
-
-    def _ok(self, request) -> bool:
-        if self.token is None:
-            return True
-        given = request.query.get("token") or request.headers.get("X-Robot-Token", "")
-        return hmac.compare_digest(given.encode(), self.token.encode())
-
-    @property
-    def _auth(self):
-        from aiohttp import web
-
-        @web.middleware
-        async def auth(request, handler):
-            self.requests += 1
-            if not self._ok(request):
-                return web.json_response({"error": "token required: open the URL printed at start"}, status=403)
-            return await handler(request)
-
-        return auth
 
     async def _index(self, request):
         from aiohttp import web
@@ -381,6 +362,23 @@ def open_view(spec: str, robot: Any, loop: Any) -> View:
 
 
 __all__ = ["View", "open_view", "parse_address", "draw"]
+
+
+def token_auth(owner: Any) -> Any:
+    """The pages' aiohttp middleware: counts `owner.requests`, and with `owner.token` set, refuses (403) a
+    request without it (query `token` or header `X-Robot-Token`), compared in constant time."""
+    from aiohttp import web
+
+    @web.middleware
+    async def auth(request, handler):
+        owner.requests += 1
+        if owner.token is not None:
+            given = request.query.get("token") or request.headers.get("X-Robot-Token", "")
+            if not hmac.compare_digest(given.encode(), owner.token.encode()):
+                return web.json_response({"error": "token required: open the URL printed at start"}, status=403)
+        return await handler(request)
+
+    return auth
 
 
 def serve_app(owner: Any, app: Any, ready: threading.Event) -> None:
