@@ -113,3 +113,22 @@ def test_the_pages_arrow_keys_drive_by_hand_and_lapse(running) -> None:
     advance(0.2)
     code, s = _req(view.url + "api/state")
     assert not s["manual"] and not s["command"]["reason"].startswith("operator")
+
+
+def test_a_page_served_beyond_loopback_wants_its_token() -> None:
+    """Off loopback the page gets a token (printed in its URL); a request without it, or with another, is 403."""
+    robot = build_robot(load_config(None))
+    loop = robot.make_loop([])
+    view = open_view("0.0.0.0:0", robot, loop)
+    try:
+        assert view.token and f"token={view.token}" in view.url
+        port = view.url.split("://", 1)[1].split("/", 1)[0].rsplit(":", 1)[1]
+        base = f"http://127.0.0.1:{port}/"
+        assert _req(base + "api/state")[0] == 403
+        assert _req(base + "api/state?token=not-it")[0] == 403
+        code, s = _req(base + f"api/state?token={view.token}")
+        assert code == 200 and "state" in s
+        requests = view.requests
+        assert _req(base + "api/stop", {})[0] == 403 and view.requests == requests + 1  # refused, and counted
+    finally:
+        view.close()
