@@ -225,8 +225,9 @@ class CameraModel:
     def blur_kernels(self, du: float, dv: float) -> tuple[np.ndarray, np.ndarray] | None:
         """Separable kernels (horizontal, vertical) for an image motion of (du, dv) px during the exposure."""
         s = self.spec.defocus
-        # A target at the camera's own plane projects to no finite point (inf - inf is NaN): no streak can be
-        # drawn for it, and a streak longer than the picture smears nothing more than one as long as it.
+        # An image motion that is not a finite number (seen once from the renderer: a random pwm world ended in
+        # an IndexError from the empty kernel it made) draws no streak, and a streak longer than the picture
+        # smears nothing more than one as long as it.
         cap = float(max(self.width, self.height))
         lx = min(abs(du), cap) if self.spec.motion_blur and math.isfinite(du) else 0.0
         ly = min(abs(dv), cap) if self.spec.motion_blur and math.isfinite(dv) else 0.0

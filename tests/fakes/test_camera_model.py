@@ -224,8 +224,8 @@ def test_realistic_frames_are_deterministic_and_the_exposure_loop_advances_on_th
 
 
 def test_a_streak_of_no_finite_length_is_no_streak_and_a_huge_one_is_cut_to_the_picture():
-    """A target at the camera's plane projects to inf - inf = NaN px of motion: that used to end the frame in
-    an IndexError from an empty kernel (random person worlds on the pwm config stopped part way)."""
+    """A motion of NaN or infinite px used to end the frame in an IndexError from an empty kernel (random
+    person worlds on the pwm config stopped part way)."""
     w = _world({"motion_blur": True, "defocus": 0.0})
     cm = Renderer(w, W, H, HFOV).camera
     for bad in (math.nan, math.inf, -math.inf):
