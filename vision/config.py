@@ -125,6 +125,12 @@ class ModelConfig:
     learn_every: int = spec(3, ge=1, le=10, doc="the filters and colour histograms learn every this many "
                             "confident frames (and on every scale step), at a compounded rate")
     scale_every: int = spec(3, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
+    extent_weight: float = spec(0.3, ge=0.0, le=1.0, doc="share of the colour extent's size measurement (the "
+                                "box scale taking in the most pixels more likely target than background, "
+                                "against the first tracked frame's) in the reported box's size; the model's own "
+                                "scale stays the scale filter's (0: the scale filter's size alone)")
+    extent_rate: float = spec(0.2, gt=0.0, le=1.0, doc="rate at which the colour extent's measurement follows "
+                              "the confident frames")
     psr_full: float = spec(20.0, gt=0.0, doc="the usual PSR level is capped here (MOSSE: 20-60 when tracking)")
     psr_fall: float = spec(1.0, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
                            "target counts as fully seen (1: the confidence falls as soon as either drops below "

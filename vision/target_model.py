@@ -17,7 +17,10 @@ target by appearance:
 - a DSST scale filter (vision.scale_filter) at the new position.
 
 The box is the model's: its centre and its scaled initial size (the aspect
-stays the initial one), clipped to the image. Confidence is the CF
+stays the initial one), clipped to the image. The box a step reports takes
+`extent_weight` of the colour extent's size measurement too (how far the
+target's colours reach, vision.colour_extent; see `_note_extent`), which
+only that box sees: the model's own scale stays the scale filter's. Confidence is the CF
 response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
 colour factor (the model's object likelihood inside the box against the
 ring), each against its own usual level. The filters learn every
@@ -47,6 +50,7 @@ import cv2
 import numpy as np
 
 from vision.cf_features import crop_resize, grey, hog_cells
+from vision.colour_extent import ColourExtent
 from vision.colour_model import ColourModel
 from vision.config import ModelConfig
 from vision.scale_filter import ScaleFilter
@@ -152,6 +156,9 @@ class TargetModel:
         self._tentative: tuple[float, float] | None = None
         self._distractors: list[tuple[int, int]] = []
         self.last = ModelStep(self.box, self.centre, 1.0, math.inf, 1.0, False)
+        self._extent_of = ColourExtent((self.base[0] * self.k, self.base[1] * self.k))  # in template px
+        self._extent_ref: float | None = None  # the colour extent on the first tracked frame
+        self._extent = 0.0  # log of the colour extent over that, followed over the confident frames
         self._learn(image, rate=1.0)
         # the first tracked frame's scores set the levels the confidence is measured against (the
         # learning frame's own would be a perfect match)
@@ -175,7 +182,17 @@ class TargetModel:
 
     @property
     def box(self) -> Rect:
+        return self._rect(*self.size)
+
+    @property
+    def reported_box(self) -> Rect:
+        """The box a step reports: the model's, its size moved `extent_weight` of the way (in log) to the
+        colour extent's measurement (see `_note_extent`)."""
+        g = math.exp(self.cfg.extent_weight * self._extent)
         w, h = self.size
+        return self._rect(w * g, h * g)
+
+    def _rect(self, w: float, h: float) -> Rect:
         cx, cy = self.centre
         r = Rect(int(round(cx - (w - 1) / 2.0)), int(round(cy - (h - 1) / 2.0)), max(1, int(round(w))),
                  max(1, int(round(h))))
@@ -469,6 +486,7 @@ class TargetModel:
         if f.confidence >= self.cfg.lost:
             self._seen = self.centre
             self._note_confident(f.psr, f.colour, f.confidence)
+            self._note_extent(f.shift)
             shift = self._rescale(image)
             self._unlearnt += 1
             # Sparse updates (as ECO, Danelljan et al. CVPR 2017): the filters and histograms learn every
@@ -482,8 +500,33 @@ class TargetModel:
             self.lost_frames = 0
         else:
             self._lose()
-        self.last = ModelStep(self.box, self.centre, f.confidence, f.psr, f.colour, self.lost, *ratios, f.peak)
+        self.last = ModelStep(self.reported_box, self.centre, f.confidence, f.psr, f.colour, self.lost, *ratios,
+                              f.peak)
         return self.last
+
+    def _note_extent(self, shift: tuple[float, float]) -> None:
+        """Follow the colour extent (vision.colour_extent) round the new centre in this frame's window.
+
+        Why: the scale filter follows the target's appearance, not its
+        outline; when the outline changes without a zoom (a head turning
+        away, all hair) the colours still reach where the target does.
+        Measured against the first tracked frame's extent (the drawn box
+        need not be where the colours end), smoothed at `extent_rate`, and
+        only reported: the model's scale, windows and filters stay the
+        scale filter's, so the measurement cannot feed back into tracking.
+        """
+        if self.cfg.extent_weight <= 0.0:
+            return
+        tw, th = self.tsize
+        c = self.cfg.cell
+        centre = ((tw - 1) / 2.0 + shift[0] * c, (th - 1) / 2.0 + shift[1] * c)
+        e = self._extent_of.measure(self._lik, centre)
+        if not math.isfinite(e):
+            return
+        if self._extent_ref is None:
+            self._extent_ref = e
+        r = self.cfg.extent_rate
+        self._extent = (1.0 - r) * self._extent + r * math.log(e / self._extent_ref)
 
     def _rescale(self, image: np.ndarray) -> int | None:
         """Apply the scale filter's estimate; the scale steps taken (None: no scale filter)."""
@@ -599,12 +642,13 @@ class TargetModel:
                 self._rescale(image)
                 self._learn(image)
                 self._unlearnt = 0
-                self.last = ModelStep(self.box, self.centre, conf, psr, colour, False, *self._ratios(psr, colour), peak)
+                self.last = ModelStep(self.reported_box, self.centre, conf, psr, colour, False,
+                                      *self._ratios(psr, colour), peak)
                 return self.last
             self._tentative = new
         else:
             self._tentative = None
-        self.last = ModelStep(self.box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True,
+        self.last = ModelStep(self.reported_box, self.centre, min(conf, cfg.lost * 0.999), psr, colour, True,
                               *self._ratios(psr, colour), peak)
         return self.last
 

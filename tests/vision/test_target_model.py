@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import cv2
@@ -356,3 +357,60 @@ def test_the_face_box_does_not_walk_down_onto_the_neck_of_the_same_colour():
     # learnt at the merged peak: 1.3 px low over the first 100 frames, 5.6 over the last 200, 7.0 at worst;
     # at its own peak: 1.1 over the last 200, 2.7 at worst
     assert float(np.mean(low[-200:])) < 2.5 and max(low) < 4.0
+
+
+def turning_head(cx: int, cy: int, turn: float, frame: int, noise: list[np.ndarray], strands: np.ndarray
+                 ) -> tuple[np.ndarray, Rect]:
+    """A face framed by dark hair (turn 0) that turns away (turn 1: the back of the head, all hair, its
+    outline 1.8x as wide and 1.2x as tall) above a white shirt, on the room; and the outline's box."""
+    img = room()
+    cv2.rectangle(img, (cx - 40, cy + 26), (cx + 40, cy + 110), (235, 235, 235), -1)
+    ax, ay = int(round(16 + 13 * turn)), int(round(22 + 5 * turn))
+    hair = np.zeros(img.shape[:2], np.uint8)
+    cv2.ellipse(hair, (cx, cy), (ax, ay), 0, 0, 360, 255, -1)
+    img[hair > 0] = strands[hair > 0]
+    fw = int(round(12 * (1.0 - turn)))  # the face narrows as it turns away
+    if fw > 1:
+        cv2.ellipse(img, (cx, cy + 2), (fw, 17), 0, 0, 360, (90, 150, 220), -1)
+        look = int(round(3 * math.sin(frame / 7.0)))
+        for ex in (-5, 5):
+            if abs(ex) < fw:
+                cv2.circle(img, (cx + ex + look, cy - 1), 2, (30, 30, 30), -1)
+    return cv2.add(img, noise[frame % len(noise)], dtype=cv2.CV_8U), Rect(cx - ax, cy - ay, 2 * ax + 1, 2 * ay + 1)
+
+
+def test_the_reported_box_grows_with_the_outline_of_the_targets_colours_when_the_scale_filter_does_not():
+    """A head turning away (the real `girl` sequence, frames 197-239): the outline of its colours widens
+    but nothing zooms, so the scale filter keeps the face's size and its box falls below IoU 0.5 with
+    the outline. The colour extent sees the hair as the target's and the reported box takes
+    `extent_weight` of it; the model's own scale, windows and filters are the scale filter's either way
+    (the measurement is only reported, it cannot feed back into tracking)."""
+    rng = np.random.default_rng(5)
+    noise = [rng.normal(0, 6, (240, 320, 3)).astype(np.int16) for _ in range(16)]
+    strands = np.full((240, 320, 3), 30, np.uint8)
+    for _ in range(400):
+        x, c = int(rng.integers(0, 320)), int(rng.integers(10, 60))
+        cv2.line(strands, (x, 0), (x + int(rng.integers(-20, 20)), 240), (c, c + 5, c + 10), 1)
+    runs = {}
+    for weight in (0.0, ModelConfig().extent_weight):
+        img, truth = turning_head(160, 100, 0.0, 0, noise, strands)
+        m = TargetModel(dataclasses.replace(ModelConfig(), extent_weight=weight), img, truth)
+        rows = []
+        for i in range(1, 121):
+            turn = min(1.0, max(0.0, (i - 30) / 30.0))
+            x, y = int(round(160 + 10 * math.sin(i / 13.0))), int(round(100 + 4 * math.sin(i / 9.0)))
+            img, truth = turning_head(x, y, turn, i, noise, strands)
+            st_ = m.step(img)
+            assert not st_.lost
+            rows.append((m.box, st_.box, truth))
+        runs[weight] = rows
+    off, on = runs[0.0], runs[ModelConfig().extent_weight]
+    assert [r[0] for r in off] == [r[0] for r in on]  # the model's own boxes: the same frame for frame
+    assert all(r[1] == r[0] for r in off)  # weight 0: the scale filter's box is reported
+    facing = [r[1].area / r[0].area for r in on[:30]]
+    assert max(abs(v - 1.0) for v in facing) < 0.08  # the outline does not change: nor does the box
+    old = float(np.mean([b.iou(t) for b, _, t in on[-30:]]))
+    new = float(np.mean([b.iou(t) for _, b, t in on[-30:]]))
+    grown = float(np.mean([b.area / a.area for a, b, _ in on[-30:]]))
+    # the scale filter's box: IoU 0.45 with the turned head's outline; the reported one 0.50, 1.13x its area
+    assert old < 0.5 and new >= old + 0.04 and grown > 1.08
