@@ -292,21 +292,24 @@ OCCLUDER_SIZE = 1.6  # its sides over the target's true box's at the first of th
 OCCLUDER_COVER = 0.9  # share of the true box it must cover for the target to count as hidden
 
 
-def occluded_sequences(real: list[Sequence]) -> list[Sequence]:
+def occluded_sequences(real: list[Sequence], at: float = 0.5) -> list[Sequence]:
     """Each real sequence with an occluder pasted in: the real frames have the target in view throughout,
     so they cannot tell whether a confidence below `perception.model.lost` means the target is gone.
 
-    A still rectangle, OCCLUDER_SIZE times the true box at the middle frame and centred on it, is shown
-    for OCCLUDER_FRAMES frames from there; its texture is the top-left third of another sequence's
-    middle frame (real clutter, none of this target), resized. Frames on which it covers
+    A still rectangle, OCCLUDER_SIZE times the true box at the middle frame (by default; `at`: the frame
+    that share of the way through instead, so the check can be repeated elsewhere in each sequence) and
+    centred on it, is shown for OCCLUDER_FRAMES frames from there; its texture is the top-left third of
+    another sequence's middle frame (real clutter, none of this target), resized. Frames on which it covers
     OCCLUDER_COVER of the true box are hidden (the followed row should be reported lost); the other
     frames it is shown on, the target partly covered, are not scored; the rest are scored as usual,
     so the success after it says whether the model found the target again.
     """
+    if not 0.0 < at < 1.0:
+        raise ValueError(f"occluder position {at}: expected a share of the sequence between 0 and 1")
     out = []
     for k, seq in enumerate(real):
         n = len(seq.frames)
-        a = n // 2
+        a = n // 2 if at == 0.5 else min(n - 1, max(1, int(round(at * n))))
         H, W = seq.frames[0].shape[:2]
         t = seq.truth[a]
         assert t is not None
@@ -425,7 +428,8 @@ def ensure_contrib(argv: list[str]) -> int | None:
     return subprocess.call([str(py), str(Path(__file__).resolve()), *argv], env=env)
 
 
-def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool = False) -> None:
+def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool = False,
+                    occluder_at: float = 0.5) -> None:
     makers = {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
     rows, pooled = [], {"ours": [], "KCF": [], "CSRT": []}
     means = {k: [] for k in pooled}
@@ -460,14 +464,15 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool 
     threshold = PerceptionConfig().model.lost
     hidden = {seq.name: hidden_conf[seq.name] for seq in real + rendered if seq.hidden}
     occ_rows = []
-    for seq in occluded_sequences(real):
+    for seq in occluded_sequences(real, occluder_at):
         o = run_ours(seq)
         plain = next(r for r in rows if r[0] == seq.name.removesuffix(" occluded"))
         occ_rows.append((seq.name, len(seq.hidden), sum(c < threshold for c in o.hidden), o.success, plain[3],
                          o.median_ms))
         hidden[seq.name] = o.hidden
         print(f"  {seq.name}: done", file=sys.stderr, flush=True)
-    table(f"Real sequences with an occluder pasted in ({OCCLUDER_FRAMES} frames from the middle one; ours): hidden "
+    where = "the middle one" if occluder_at == 0.5 else f"the one {occluder_at:g} of the way through"
+    table(f"Real sequences with an occluder pasted in ({OCCLUDER_FRAMES} frames from {where}; ours): hidden "
           f"frames reported lost, success on the frames it does not cover", [
               "sequence", "hidden frames", "reported lost", "success", "success without it", "ours ms"], occ_rows)
     med = {k: statistics.median(v) * 1e3 for k, v in pooled.items()}
@@ -578,8 +583,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--micro", action="store_true", help="also the synthetic acquisition/tracked-step/memory tables")
     ap.add_argument("--wrong", action="store_true", help="also list every wrong real frame (IoU < 0.5): centre "
                     "error, confidence, sizes")
+    ap.add_argument("--occluder-at", type=float, default=0.5, metavar="SHARE", help="the pasted occluder "
+                    "starts this share of the way through each real sequence (default 0.5, the middle frame)")
     ap.add_argument("--here", action="store_true", help="never switch to bench/.venv (no KCF/CSRT without contrib)")
     args = ap.parse_args(argv)
+    if not 0.0 < args.occluder_at < 1.0:
+        ap.error(f"--occluder-at {args.occluder_at:g}: expected a share of the sequence between 0 and 1")
     if not args.here:
         code = ensure_contrib(argv)
         if code is not None:
@@ -590,7 +599,8 @@ def main(argv: list[str] | None = None) -> int:
     if hasattr(cv2, "TrackerCSRT_create"):
         root = args.sequences or default_sequences()
         limit = 40 if args.quick else None
-        bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120), args.wrong)
+        bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120), args.wrong,
+                        args.occluder_at)
     else:
         print("\n(OpenCV contrib trackers not in this environment: run without --here)")
     if args.micro:
