@@ -61,3 +61,22 @@ def test_a_wrong_frame_row_says_whether_the_centre_or_the_size_is_wrong():
     assert small[2:4] == (0.0, 0.0) and small[7] == small[1] < 0.5
     none = miss_row(9, None, truth, 0.0)
     assert none[1] == 0.0 and none[5] == "-" and math.isnan(none[2])
+
+
+def test_the_pasted_occluder_can_start_elsewhere_in_each_sequence():
+    import numpy as np
+    import pytest
+
+    from bench.bench_vision import OCCLUDER_FRAMES, Sequence, occluded_sequences
+    from vision.types import Rect
+
+    n = 80
+    frames = [np.full((120, 160, 3), 40 + i, np.uint8) for i in range(n)]
+    still = Sequence("still", frames, [Rect(70, 50, 20, 20)] * n, True)
+    other = Sequence("other", [np.full((120, 160, 3), 200, np.uint8)] * n, [Rect(70, 50, 20, 20)] * n, True)
+    early = occluded_sequences([still, other], at=0.25)[0]
+    assert early.hidden == frozenset(range(20, 20 + OCCLUDER_FRAMES))
+    assert early.truth[19] is not None and early.truth[20] is None
+    assert occluded_sequences([still, other])[0].hidden == frozenset(range(40, 40 + OCCLUDER_FRAMES))
+    with pytest.raises(ValueError, match="between 0 and 1"):
+        occluded_sequences([still, other], at=1.0)
