@@ -130,7 +130,8 @@ class ModelConfig:
                                 "against the first tracked frame's) in the reported box's size; the model's own "
                                 "scale stays the scale filter's (0: the scale filter's size alone)")
     extent_rate: float = spec(0.2, gt=0.0, le=1.0, doc="rate at which the colour extent's measurement follows "
-                              "the confident frames")
+                              "the confident frames (measured on the frames the model learns, at the "
+                              "compounded rate)")
     psr_full: float = spec(20.0, gt=0.0, doc="the usual PSR level is capped here (MOSSE: 20-60 when tracking)")
     psr_fall: float = spec(1.0, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
                            "target counts as fully seen (1: the confidence falls as soon as either drops below "

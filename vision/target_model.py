@@ -486,7 +486,6 @@ class TargetModel:
         if f.confidence >= self.cfg.lost:
             self._seen = self.centre
             self._note_confident(f.psr, f.colour, f.confidence)
-            self._note_extent(f.shift)
             shift = self._rescale(image)
             self._unlearnt += 1
             # Sparse updates (as ECO, Danelljan et al. CVPR 2017): the filters and histograms learn every
@@ -494,6 +493,7 @@ class TargetModel:
             # frames between, so their memory stays the same
             if self._unlearnt >= self.cfg.learn_every or shift is not None:
                 self._note_distractors(f.colour_map)
+                self._note_extent(f.shift, self._unlearnt)
                 self._learn(image, patch=f.patch, cells=f.cells, xf=f.zf, shift=f.shift, scale_shift=shift,
                             frames=self._unlearnt, cf_shift=f.cf_shift)
                 self._unlearnt = 0
@@ -504,8 +504,10 @@ class TargetModel:
                               f.peak)
         return self.last
 
-    def _note_extent(self, shift: tuple[float, float]) -> None:
-        """Follow the colour extent (vision.colour_extent) round the new centre in this frame's window.
+    def _note_extent(self, shift: tuple[float, float], frames: int = 1) -> None:
+        """Follow the colour extent (vision.colour_extent) round the new centre in this frame's window;
+        `frames`: the confident frames this measurement stands for (measured on the frames the model
+        learns, as sparsely, at the compounded rate).
 
         Why: the scale filter follows the target's appearance, not its
         outline; when the outline changes without a zoom (a head turning
@@ -525,7 +527,7 @@ class TargetModel:
             return
         if self._extent_ref is None:
             self._extent_ref = e
-        r = self.cfg.extent_rate
+        r = 1.0 - (1.0 - self.cfg.extent_rate) ** frames
         self._extent = (1.0 - r) * self._extent + r * math.log(e / self._extent_ref)
 
     def _rescale(self, image: np.ndarray) -> int | None:
