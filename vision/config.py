@@ -127,7 +127,7 @@ class ModelConfig:
     scale_every: int = spec(3, ge=1, le=10, doc="estimate (and learn) the scale every this many tracked frames")
     extent_weight: float = spec(0.3, ge=0.0, le=1.0, doc="share of the colour extent's size measurement (the "
                                 "box scale taking in the most pixels more likely target than background, "
-                                "against the first tracked frame's) in the reported box's size; the model's own "
+                                "against its first measurement) in the reported box's size; the model's own "
                                 "scale stays the scale filter's (0: the scale filter's size alone)")
     extent_rate: float = spec(0.2, gt=0.0, le=1.0, doc="rate at which the colour extent's measurement follows "
                               "the confident frames (measured on the frames the model learns, at the "

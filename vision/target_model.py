@@ -20,7 +20,8 @@ The box is the model's: its centre and its scaled initial size (the aspect
 stays the initial one), clipped to the image. The box a step reports takes
 `extent_weight` of the colour extent's size measurement too (how far the
 target's colours reach, vision.colour_extent; see `_note_extent`), which
-only that box sees: the model's own scale stays the scale filter's. Confidence is the CF
+only that box sees: the model's own scale stays the scale filter's.
+Confidence is the CF
 response's peak-to-sidelobe ratio scaled by `psr_full` and multiplied by a
 colour factor (the model's object likelihood inside the box against the
 ring), each against its own usual level. The filters learn every
@@ -157,7 +158,7 @@ class TargetModel:
         self._distractors: list[tuple[int, int]] = []
         self.last = ModelStep(self.box, self.centre, 1.0, math.inf, 1.0, False)
         self._extent_of = ColourExtent((self.base[0] * self.k, self.base[1] * self.k))  # in template px
-        self._extent_ref: float | None = None  # the colour extent on the first tracked frame
+        self._extent_ref: float | None = None  # the colour extent's first measurement (the first learning frame's)
         self._extent = 0.0  # log of the colour extent over that, followed over the confident frames
         self._learn(image, rate=1.0)
         # the first tracked frame's scores set the levels the confidence is measured against (the
@@ -512,9 +513,9 @@ class TargetModel:
         Why: the scale filter follows the target's appearance, not its
         outline; when the outline changes without a zoom (a head turning
         away, all hair) the colours still reach where the target does.
-        Measured against the first tracked frame's extent (the drawn box
-        need not be where the colours end), smoothed at `extent_rate`, and
-        only reported: the model's scale, windows and filters stay the
+        Measured against its first measurement (the first frame the model
+        learns: the drawn box need not be where the colours end), smoothed
+        at `extent_rate`, and only reported: the model's scale, windows and filters stay the
         scale filter's, so the measurement cannot feed back into tracking.
         """
         if self.cfg.extent_weight <= 0.0:
