@@ -124,7 +124,7 @@ class ColourModel:
         """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""
         if self._lut is None:
             raise RuntimeError("colour model: likelihood asked before anything was learnt")
-        return self._lut[self._bins(patch_bgr)]
+        return self._lut.take(self._bins(patch_bgr))  # take: a quarter of fancy indexing's cost here
 
     def seen_likelihood(self, patch_bgr: np.ndarray, region: tuple[int, int, int, int] | None = None) -> np.ndarray:
         """P(object | colour) per pixel of `region` (x0, y0, x1, y1; default all) of the patch, 0 for a
@@ -137,7 +137,7 @@ class ColourModel:
         if region is not None:
             x0, y0, x1, y1 = region
             idx = idx[y0:y1, x0:x1]
-        return self._lut_seen[idx]
+        return self._lut_seen.take(idx)
 
     def similarity(self, patch_bgr: np.ndarray, mask: np.ndarray) -> float:
         """Bhattacharyya coefficient (0..1) between the object histogram and the pixels under `mask`."""
