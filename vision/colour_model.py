@@ -31,20 +31,20 @@ _NEAR = 0.5  # the confidence's credit for a colour one bin from one the object 
 _JOINT = np.array([[BINS * BINS, BINS, 1]], np.float32)  # B, G, R bits -> joint bin  # per bin, of histograms that sum to 1: far below any colour actually seen
 
 
+# _near's kernels: one bin either way along R; along G (BINS apart) and B (rows) at once
+_ALONG_R = np.ones((1, 3), np.uint8)
+_ALONG_GB = np.zeros((3, 2 * BINS + 1), np.uint8)
+_ALONG_GB[:, ::BINS] = 1
+
+
 def _near(seen: np.ndarray) -> np.ndarray:
     """The joint bins of `seen` (BINS^3 bools) and their neighbours up to one bin away in each channel (a
     3 x 3 x 3 dilation): where a one-coloured target lands when the light changes a little (a rendered
     ball lit 2.6 % brighter moves from G bin 6, R bin 14 to 7 and 15)."""
-    m = seen.reshape(BINS, BINS, BINS).copy()
-    for axis in range(3):
-        grown = m.copy()
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
-        grown[tuple(lo)] |= m[tuple(hi)]
-        grown[tuple(hi)] |= m[tuple(lo)]
-        m = grown
-    return m.ravel()
+    # separable: along R in rows of BINS, then along G (a step of BINS) and B (a row) in one kernel; the
+    # dilation's border adds nothing, as a shift past a channel's end should not
+    m = cv2.dilate(seen.view(np.uint8).reshape(BINS * BINS, BINS), _ALONG_R)
+    return cv2.dilate(m.reshape(BINS, BINS * BINS), _ALONG_GB).reshape(-1).view(bool)
 
 
 def bin_index(patch_bgr: np.ndarray) -> np.ndarray:
@@ -62,14 +62,11 @@ def _hist(idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def _hists(idx: np.ndarray, fg_mask: np.ndarray, bg_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The normalised histograms of the pixels under two masks, in one counting pass: each pixel's bin
-    carries two more bits, one per mask (the masks may overlap)."""
-    code = idx << 2
-    code |= fg_mask
-    code |= bg_mask.view(np.uint8) << 1
-    h = np.bincount(code.ravel(), minlength=4 * BINS ** 3).reshape(BINS ** 3, 4).astype(np.float32)
-    fg = h[:, 1] + h[:, 3]
-    bg = h[:, 2] + h[:, 3]
+    """The normalised histograms of the pixels under two masks (they may overlap): one count of the
+    selected bins per mask, which costs less than one pass over four times the bins (counts, summing to
+    the sums of integers, are exact either way)."""
+    fg = np.bincount(idx[fg_mask], minlength=BINS ** 3).astype(np.float32)
+    bg = np.bincount(idx[bg_mask], minlength=BINS ** 3).astype(np.float32)
     return fg / max(1.0, float(fg.sum())), bg / max(1.0, float(bg.sum()))
 
 
@@ -118,7 +115,10 @@ class ColourModel:
         # A colour seen in neither (new light on the target, say) is as likely object as not.
         self._lut = ((self.fg + _PRIOR) / (self.fg + self.bg + 2 * _PRIOR)).astype(np.float32)
         seen = self.fg > _SEEN
-        self._lut_seen = (self._lut * np.where(seen, 1.0, np.where(_near(seen), _NEAR, 0.0))).astype(np.float32)
+        credit = _near(seen).astype(np.float32)  # 1, _NEAR or 0 a bin (exact products: same as in double)
+        credit *= _NEAR
+        credit[seen] = 1.0
+        self._lut_seen = self._lut * credit
 
     def likelihood(self, patch_bgr: np.ndarray) -> np.ndarray:
         """P(object | colour) per pixel, float32 (H, W) in 0..1 (back-projection)."""

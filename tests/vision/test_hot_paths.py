@@ -1,0 +1,50 @@
+"""The tracker's hot code in its fast forms gives what the plain forms give (issue 11: the step was made
+cheaper without changing its outputs). Each reference here is the direct definition, written out slowly."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from vision import colour_model as cm
+
+BINS3 = cm.BINS ** 3
+
+
+def near_reference(seen: np.ndarray) -> np.ndarray:
+    """Every joint bin within one bin of a seen one in each of B, G and R (a 3x3x3 neighbourhood)."""
+    s = seen.reshape(cm.BINS, cm.BINS, cm.BINS)
+    out = np.zeros_like(s)
+    for b, g, r in zip(*np.nonzero(s)):
+        out[max(0, b - 1):b + 2, max(0, g - 1):g + 2, max(0, r - 1):r + 2] = True
+    return out.ravel()
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(bool, BINS3, elements=st.booleans(), fill=st.just(False)))
+def test_near_is_the_3x3x3_neighbourhood_of_the_seen_bins(seen):
+    assert np.array_equal(cm._near(seen), near_reference(seen))
+
+
+def test_near_does_not_wrap_across_a_channel_end():
+    seen = np.zeros(BINS3, bool)
+    seen[(0 * cm.BINS + cm.BINS - 1) * cm.BINS + cm.BINS - 1] = True  # B 0, G 15, R 15
+    got = cm._near(seen).reshape(cm.BINS, cm.BINS, cm.BINS)
+    assert got.sum() == 8 and not got[0, 0].any() and not got[:, :, 0].any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31 - 1), st.integers(1, 40), st.integers(1, 40))
+def test_hists_count_the_bins_under_each_mask_even_where_they_overlap(seed, h, w):
+    rng = np.random.default_rng(seed)
+    patch = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    fg, bg = rng.random((h, w)) < 0.4, rng.random((h, w)) < 0.7
+    got_fg, got_bg = cm._hists(cm.bin_index(patch), fg, bg)
+    for mask, got in ((fg, got_fg), (bg, got_bg)):
+        want = np.zeros(BINS3)
+        for b, g, r in patch[mask] >> 4:
+            want[(int(b) * cm.BINS + int(g)) * cm.BINS + int(r)] += 1
+        want /= max(1.0, want.sum())
+        assert got.dtype == np.float32 and np.allclose(got, want, rtol=1e-6, atol=0)
