@@ -47,8 +47,16 @@ def crop_resize(image: np.ndarray, cx: float, cy: float, w: float, h: float, out
     # Shrinking by more than 2:1: halved by Gaussian pyramid steps (cheap, and they filter out the detail
     # a bilinear step would alias) until at most 2:1 is left for the bilinear resize; a general area
     # resize of a large region cost 0.2 ms a frame
-    while reg.shape[1] > 2 * out_w and reg.shape[0] > 2 * out_h:
-        reg = cv2.pyrDown(reg)
+    if reg.shape[1] > 2 * out_w and reg.shape[0] > 2 * out_h:
+        # halved as BGRA: OpenCV's 4-channel pyrDown has a vector path its 3-channel one lacks (a 186x209
+        # region 46 us against 71 us, with the two conversions; the same bytes, tests/vision/test_hot_paths.py)
+        bgr = reg.ndim == 3 and reg.shape[2] == 3
+        if bgr:
+            reg = cv2.cvtColor(reg, cv2.COLOR_BGR2BGRA)
+        while reg.shape[1] > 2 * out_w and reg.shape[0] > 2 * out_h:
+            reg = cv2.pyrDown(reg)
+        if bgr:
+            reg = cv2.cvtColor(reg, cv2.COLOR_BGRA2BGR)
     if reg.shape[1] > 2 * out_w or reg.shape[0] > 2 * out_h:  # a very long region: the rest by area
         return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_AREA)
     return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_LINEAR)

@@ -3,12 +3,14 @@ cheaper without changing its outputs). Each reference here is the direct definit
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from vision import colour_model as cm
+from vision.cf_features import crop_resize
 
 BINS3 = cm.BINS ** 3
 
@@ -48,3 +50,33 @@ def test_hists_count_the_bins_under_each_mask_even_where_they_overlap(seed, h, w
             want[(int(b) * cm.BINS + int(g)) * cm.BINS + int(r)] += 1
         want /= max(1.0, want.sum())
         assert got.dtype == np.float32 and np.allclose(got, want, rtol=1e-6, atol=0)
+
+
+def crop_resize_reference(image: np.ndarray, cx: float, cy: float, w: float, h: float, out_w: int,
+                          out_h: int) -> np.ndarray:
+    """crop_resize's definition: the region (edge pixels replicated beyond the image), halved by 3-channel
+    Gaussian pyramid steps while more than 2:1 is left, then resized (by area if still more than 2:1)."""
+    H, W = image.shape[:2]
+    w, h = max(1.0, w), max(1.0, h)
+    x0, y0 = int(round(cx - (w - 1) / 2.0)), int(round(cy - (h - 1) / 2.0))
+    x1, y1 = x0 + max(1, int(round(w))), y0 + max(1, int(round(h)))
+    ys = np.clip(np.arange(y0, y1), 0, H - 1)
+    xs = np.clip(np.arange(x0, x1), 0, W - 1)
+    if x1 <= 0 or y1 <= 0 or x0 >= W or y0 >= H:  # wholly outside: the nearest pixel
+        reg = image[min(max(int(round(cy)), 0), H - 1), min(max(int(round(cx)), 0), W - 1)][None, None]
+    else:
+        reg = image[ys][:, xs]
+    while reg.shape[1] > 2 * out_w and reg.shape[0] > 2 * out_h:
+        reg = cv2.pyrDown(reg)
+    big = reg.shape[1] > 2 * out_w or reg.shape[0] > 2 * out_h
+    return cv2.resize(reg, (out_w, out_h), interpolation=cv2.INTER_AREA if big else cv2.INTER_LINEAR)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-80, 400), st.floats(-80, 300), st.floats(1, 700), st.floats(1, 700), st.integers(8, 72),
+       st.integers(8, 72), st.integers(0, 2 ** 31 - 1))
+def test_crop_resize_gives_the_bytes_of_its_definition(cx, cy, w, h, out_w, out_h, seed):
+    rng = np.random.default_rng(seed)
+    img = cv2.resize(rng.integers(0, 256, (31, 41, 3), dtype=np.uint8), (321, 241), interpolation=cv2.INTER_CUBIC)
+    got = crop_resize(img, cx, cy, w, h, out_w, out_h)
+    assert np.array_equal(got, crop_resize_reference(img, cx, cy, w, h, out_w, out_h))
