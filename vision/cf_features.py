@@ -69,23 +69,25 @@ def grey(patch_bgr: np.ndarray) -> np.ndarray:
 
 _FOLD = np.arange(2 * ORIENTATIONS + 2, dtype=np.int32) % ORIENTATIONS  # sector (angle 2 pi is sector 18) to bin
 _FOLD_NEXT = np.roll(_FOLD, -1)  # by sector: the bin of the sector above (a pixel's second bin)
-_CELL_INDEX: dict[tuple[int, int, int, int], np.ndarray] = {}
+_BIN_TABLES: dict[tuple[int, int, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-def _cell_index(n: int, h: int, w: int, cell: int) -> np.ndarray:
-    """Per pixel of an (n, h, w) stack: its cell's index times ORIENTATIONS (cached per shape)."""
+def _bin_tables(n: int, h: int, w: int, cell: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For an (n, h, w) stack (cached per shape): each pixel's offset in the (n, CHANNELS, hc, wc) output
+    (its sample's and its cell's), twice over (a pixel adds to two bins), and by sector the offsets of the
+    two bins' planes."""
     key = (n, h, w, cell)
-    idx = _CELL_INDEX.get(key)
-    if idx is None:
+    got = _BIN_TABLES.get(key)
+    if got is None:
         hc, wc = h // cell, w // cell
-        cy = (np.arange(h) // cell)[:, None] * wc
-        cx = (np.arange(w) // cell)[None, :]
-        one = (cy + cx).astype(np.int32)
-        idx = ((np.arange(n, dtype=np.int32)[:, None, None] * (hc * wc) + one[None]) * ORIENTATIONS).ravel()
-        if len(_CELL_INDEX) > 64:
-            _CELL_INDEX.clear()
-        _CELL_INDEX[key] = idx
-    return idx
+        one = ((np.arange(h) // cell)[:, None] * wc + (np.arange(w) // cell)[None, :]).astype(np.int32)
+        base = (np.arange(n, dtype=np.int32)[:, None, None] * (CHANNELS * hc * wc) + one[None]).ravel()
+        got = (np.concatenate([base, base]), (_FOLD * (hc * wc)).astype(np.int32),
+               (_FOLD_NEXT * (hc * wc)).astype(np.int32))
+        if len(_BIN_TABLES) > 64:
+            _BIN_TABLES.clear()
+        _BIN_TABLES[key] = got
+    return got
 
 
 def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
@@ -97,41 +99,44 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     hc, wc = h // cell, w // cell
     h, w = hc * cell, wc * cell
     g = np.ascontiguousarray(g[:, :h, :w])
-    # cell means: an area resize by a whole factor averages each cell exactly (samples stacked as rows)
-    grey_cells = cv2.resize(g.reshape(n * h, w), (wc, n * hc), interpolation=cv2.INTER_AREA).reshape(n, hc, wc)
-    grey_cells -= 0.5
-    gx = np.zeros_like(g)
-    gy = np.zeros_like(g)
-    np.subtract(g[:, :, 2:], g[:, :, :-2], out=gx[:, :, 1:-1])
-    np.subtract(g[:, 2:, :], g[:, :-2, :], out=gy[:, 1:-1, :])
-    mag, ang = cv2.cartToPolar(gx.reshape(-1, w), gy.reshape(-1, w))
-    del gx, gy  # (temporaries freed as soon as done with: a scale batch is 17 patches)
+    grad = np.zeros((2, n, h, w), np.float32)  # x and y central differences, 0 on the border
+    np.subtract(g[:, :, 2:], g[:, :, :-2], out=grad[0, :, :, 1:-1])
+    np.subtract(g[:, 2:, :], g[:, :-2, :], out=grad[1, :, 1:-1, :])
+    mag, ang = cv2.cartToPolar(grad[0].reshape(-1, w), grad[1].reshape(-1, w))
+    del grad  # (temporaries freed as soon as done with: a scale batch is 17 patches)
     # unsigned orientation: 2 * ORIENTATIONS signed sectors folded in two; each pixel's magnitude split
-    # linearly between its two nearest bins (all in place)
+    # linearly between its two nearest bins. Every pixel's two shares are counted into the output's
+    # orientation planes in one weighted count (float32 all through: mixing in int32 would make numpy
+    # work in float64)
     pos = ang.ravel()
     pos *= ORIENTATIONS / np.pi
-    low = np.floor(pos)  # (float32 all through: mixing in int32 would make numpy work in float64)
+    frac, low = np.modf(pos)  # angles are >= 0: the fraction towards the next bin, and the sector
     sector = low.astype(np.int32)
-    pos -= low  # the fraction towards the next bin
+    both, lo, hi = _bin_tables(n, h, w, cell)
+    p = pos.size
+    idx = np.empty(2 * p, np.int32)
+    lo.take(sector, out=idx[:p])
+    hi.take(sector, out=idx[p:])
+    idx += both
+    shares = np.empty(2 * p, np.float32)
     m = mag.ravel()
-    pos *= m  # the next bin's share of the magnitude
-    m -= pos  # this bin's
-    base = _cell_index(n, h, w, cell)
-    size = n * hc * wc * ORIENTATIONS
-    hist = np.bincount(base + np.take(_FOLD, sector), m, size)
-    hist += np.bincount(base + np.take(_FOLD_NEXT, sector), pos, size)
-    del base, sector, low, mag, ang
-    hist = hist.astype(np.float32).reshape(n, hc, wc, ORIENTATIONS)
+    np.multiply(frac, m, out=shares[p:])  # the next bin's share of the magnitude
+    np.subtract(m, shares[p:], out=shares[:p])  # this bin's
+    del frac, low, sector, mag, ang
+    out = np.bincount(idx, shares, n * CHANNELS * hc * wc).astype(np.float32).reshape(n, CHANNELS, hc, wc)
+    del idx, shares
+    hist = out[:, :ORIENTATIONS]
     # block normalisation: each cell by the gradient energy of its 3x3 cell neighbourhood (one filter
     # over the stacked batch: the rows where two samples meet see a little of each other, the same way
     # every time)
-    energy = np.einsum("nyxk,nyxk->nyx", hist, hist).reshape(n * hc, wc)
+    energy = np.einsum("nkyx,nkyx->nyx", hist, hist).reshape(n * hc, wc)
     block = cv2.boxFilter(energy, -1, (3, 3), normalize=False, borderType=cv2.BORDER_REPLICATE)
     block += _EPS
     cv2.sqrt(block, block)
-    hist /= block.reshape(n, hc, wc, 1)
+    hist /= block.reshape(n, 1, hc, wc)
     np.minimum(hist, _CLIP, out=hist)
-    out = np.empty((n, CHANNELS, hc, wc), np.float32)
-    np.multiply(hist.transpose(0, 3, 1, 2), 0.5 / _CLIP, out=out[:, :ORIENTATIONS])
-    out[:, ORIENTATIONS] = grey_cells
+    hist *= 0.5 / _CLIP
+    # cell means: an area resize by a whole factor averages each cell exactly (samples stacked as rows)
+    grey_cells = cv2.resize(g.reshape(n * h, w), (wc, n * hc), interpolation=cv2.INTER_AREA).reshape(n, hc, wc)
+    np.subtract(grey_cells, 0.5, out=out[:, ORIENTATIONS])
     return out

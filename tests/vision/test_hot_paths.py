@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from vision import colour_model as cm
-from vision.cf_features import crop_resize
+from vision.cf_features import CHANNELS, crop_resize, hog_cells
 
 BINS3 = cm.BINS ** 3
 
@@ -80,3 +80,41 @@ def test_crop_resize_gives_the_bytes_of_its_definition(cx, cy, w, h, out_w, out_
     img = cv2.resize(rng.integers(0, 256, (31, 41, 3), dtype=np.uint8), (321, 241), interpolation=cv2.INTER_CUBIC)
     got = crop_resize(img, cx, cy, w, h, out_w, out_h)
     assert np.array_equal(got, crop_resize_reference(img, cx, cy, w, h, out_w, out_h))
+
+
+def hog_reference(stack: np.ndarray, cell: int) -> np.ndarray:
+    """HOG-like cells by their definition, pixel by pixel: central differences (0 on the border), the
+    unsigned angle's magnitude split linearly between its two nearest of 9 bins, summed per cell, each
+    cell over the root of its 3x3 cells' energy (the samples stacked top to bottom as one image, whose
+    edge cells are replicated), clipped at 0.2 and scaled by 2.5, then the cell's mean grey less 0.5."""
+    n, h, w = stack.shape
+    hc, wc = h // cell, w // cell
+    hist = np.zeros((n, hc, wc, 9))
+    for i, g in enumerate(stack):
+        for y in range(hc * cell):
+            for x in range(wc * cell):
+                gx = float(g[y, x + 1]) - float(g[y, x - 1]) if 0 < x < wc * cell - 1 else 0.0
+                gy = float(g[y + 1, x]) - float(g[y - 1, x]) if 0 < y < hc * cell - 1 else 0.0
+                pos = (np.arctan2(gy, gx) % (2 * np.pi)) * 9 / np.pi
+                k = int(np.floor(pos))
+                f = pos - k
+                mag = np.hypot(gx, gy)
+                hist[i, y // cell, x // cell, k % 9] += mag * (1 - f)
+                hist[i, y // cell, x // cell, (k + 1) % 9] += mag * f
+    energy = np.pad((hist ** 2).sum(axis=3).reshape(n * hc, wc), 1, mode="edge")
+    block = sum(energy[dy:dy + n * hc, dx:dx + wc] for dy in range(3) for dx in range(3)).reshape(n, hc, wc)
+    norm = np.minimum(hist / np.sqrt(block + 1e-4)[..., None], 0.2) * 2.5
+    means = stack[:, :hc * cell, :wc * cell].reshape(n, hc, cell, wc, cell).mean(axis=(2, 4)) - 0.5
+    return np.concatenate([norm.transpose(0, 3, 1, 2), means[:, None]], axis=1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2 ** 31 - 1), st.integers(3, 6), st.integers(3, 6), st.integers(0, 3), st.integers(1, 3))
+def test_hog_cells_are_their_definition_one_patch_or_a_stack(seed, hc, wc, extra, n):
+    rng = np.random.default_rng(seed)
+    h, w = hc * 4 + extra, wc * 4 + (3 - extra)  # a ragged edge beyond the last whole cell is dropped
+    stack = cv2.GaussianBlur(rng.random((n * h, w)).astype(np.float32), (3, 3), 0.8).reshape(n, h, w)
+    got = hog_cells(stack if n > 1 else stack[0], 4)
+    assert got.shape == (n, CHANNELS, hc, wc) and got.dtype == np.float32
+    # OpenCV's angles are good to about 0.3 degrees: a sixtieth of a bin's share either way
+    assert np.allclose(got, hog_reference(stack, 4), atol=0.02, rtol=0)
