@@ -144,6 +144,7 @@ class TargetModel:
                               ).astype(np.complex64)
         self._num: np.ndarray | None = None
         self._den: np.ndarray | None = None
+        self._fine_cf: tuple[np.ndarray, tuple[int, int], np.ndarray] | None = None  # see _refine
         self.colour = ColourModel(cfg.colour_rate, cfg.distractor_weight)
         self.scaler = ScaleFilter(self.base, cfg.scales, cfg.scale_step, rate=cfg.scale_rate) if cfg.scales > 1 else None
         self._masks()
@@ -401,8 +402,14 @@ class TargetModel:
         map) and the colour response bilinearly, merged with colour weight `m` (0: the CF alone), on a
         grid of 1/8 cell round the cell peak."""
         hc, wc = cf.shape
-        spec = self._spec * self._half_shift  # the centred response's spectrum
-        fine = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
+        # the CF's grid is kept: _evaluate asks again round the CF's own peak, most often the merged one
+        kept = self._fine_cf
+        if kept is not None and kept[0] is self._spec and kept[1] == (py, px):
+            fine = kept[2]
+        else:
+            spec = self._spec * self._half_shift  # the centred response's spectrum
+            fine = ((self._fine_y[py] @ spec) @ self._fine_x[px].T).real * (1.0 / (hc * wc))
+            self._fine_cf = (self._spec, (py, px), fine)
         if m > 0:
             fine_col = cv2.remap(col, _FINE_X + np.float32(px), _FINE_Y + np.float32(py), cv2.INTER_LINEAR,
                                  borderMode=cv2.BORDER_REPLICATE)
