@@ -110,19 +110,20 @@ def hog_cells(grey_batch: np.ndarray, cell: int) -> np.ndarray:
     # work in float64)
     pos = ang.ravel()
     pos *= ORIENTATIONS / np.pi
-    frac, low = np.modf(pos)  # angles are >= 0: the fraction towards the next bin, and the sector
+    low = np.floor(pos)
     sector = low.astype(np.int32)
+    pos -= low  # the fraction towards the next bin
     both, lo, hi = _bin_tables(n, h, w, cell)
     p = pos.size
     idx = np.empty(2 * p, np.int32)
-    lo.take(sector, out=idx[:p])
-    hi.take(sector, out=idx[p:])
+    lo.take(sector, out=idx[:p], mode="clip")  # (sectors are 0..18: "clip" only skips the bounds check)
+    hi.take(sector, out=idx[p:], mode="clip")
     idx += both
     shares = np.empty(2 * p, np.float32)
     m = mag.ravel()
-    np.multiply(frac, m, out=shares[p:])  # the next bin's share of the magnitude
+    np.multiply(pos, m, out=shares[p:])  # the next bin's share of the magnitude
     np.subtract(m, shares[p:], out=shares[:p])  # this bin's
-    del frac, low, sector, mag, ang
+    del low, sector, mag, ang
     out = np.bincount(idx, shares, n * CHANNELS * hc * wc).astype(np.float32).reshape(n, CHANNELS, hc, wc)
     del idx, shares
     hist = out[:, :ORIENTATIONS]
