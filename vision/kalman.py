@@ -94,20 +94,28 @@ class KalmanTrack(Track):
             return
         q = self.cfg.process_noise ** 2
         qa, qb, qc = q * dt ** 4 / 4.0, q * dt ** 3 / 2.0, q * dt ** 2
-        x, P = self.x, self.P
+        x = self.x
         x[0] += dt * x[2]
         x[1] += dt * x[3]
-        # P <- F P F^T + Q for F = [[I, dt I], [0, I]], written out (it runs for every track every frame).
-        P[0:2, :] += dt * P[2:4, :]
-        P[:, 0:2] += dt * P[:, 2:4]
-        P[0, 0] += qa
-        P[1, 1] += qa
-        P[0, 2] += qb
-        P[2, 0] += qb
-        P[1, 3] += qb
-        P[3, 1] += qb
-        P[2, 2] += qc
-        P[3, 3] += qc
+        # P <- F P F^T + Q for F = [[I, dt I], [0, I]], written out (it runs for every track every frame) in
+        # plain floats, the same operations in the same order as on the array, half the cost
+        P = self.P.tolist()
+        r0, r1, r2, r3 = P
+        for j in range(4):
+            r0[j] += dt * r2[j]
+            r1[j] += dt * r3[j]
+        for r in P:
+            r[0] += dt * r[2]
+            r[1] += dt * r[3]
+        r0[0] += qa
+        r1[1] += qa
+        r0[2] += qb
+        r2[0] += qb
+        r1[3] += qb
+        r3[1] += qb
+        r2[2] += qc
+        r3[3] += qc
+        self.P[:] = P
         self.t = t
 
     def _innovation(self, det: Detection, inflate: float = 1.0) -> tuple[float, float, float, float, float]:

@@ -118,3 +118,29 @@ def test_hog_cells_are_their_definition_one_patch_or_a_stack(seed, hc, wc, extra
     assert got.shape == (n, CHANNELS, hc, wc) and got.dtype == np.float32
     # OpenCV's angles are good to about 0.3 degrees: a sixtieth of a bin's share either way
     assert np.allclose(got, hog_reference(stack, 4), atol=0.02, rtol=0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(1e-3, 0.5), st.floats(0.1, 50.0), st.integers(0, 2 ** 31 - 1))
+def test_kalman_prediction_is_f_p_ft_plus_q(dt, noise, seed):
+    from vision.config import KalmanConfig, WindowConfig
+    from vision.kalman import KalmanTrack
+    from vision.types import Detection, Rect
+
+    rng = np.random.default_rng(seed)
+    tr = KalmanTrack(1, Detection(box=Rect(0, 0, 9, 9), centroid=(4.0, 4.0), area=81.0), 0.0, 320, 240,
+                     WindowConfig(), KalmanConfig(process_noise=noise))
+    a = rng.normal(size=(4, 4))
+    tr.P = a @ a.T + np.eye(4)  # any covariance
+    tr.x = rng.normal(size=4) * 10
+    P, x = tr.P.copy(), tr.x.copy()
+    tr.predict(dt)
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt
+    q = noise ** 2
+    Q = np.zeros((4, 4))
+    Q[[0, 1], [0, 1]] = q * dt ** 4 / 4
+    Q[[0, 1, 2, 3], [2, 3, 0, 1]] = q * dt ** 3 / 2
+    Q[[2, 3], [2, 3]] = q * dt ** 2
+    assert np.allclose(tr.P, F @ P @ F.T + Q, rtol=1e-12, atol=1e-12)
+    assert np.allclose(tr.x, F @ x, rtol=1e-12, atol=1e-12)
