@@ -165,20 +165,26 @@ def _inside(us: list[float], vs: list[float], x0: int, y0: int, x1: int, y1: int
     misplaces a shallow edge by a pixel or two. A hair (1e-6 px) of slack: a centre on the edge between
     two faces belongs to both (the later one wins), never to neither.
     """
-    u = np.asarray(us, np.float64)
-    v = np.asarray(vs, np.float64)
-    un, vn = np.roll(u, -1), np.roll(v, -1)
-    sign = 1.0 if float(np.dot(u, vn) - np.dot(un, v)) >= 0 else -1.0
-    A, B = -sign * (vn - v), sign * (un - u)  # inside: A u + B v + C >= 0 for every edge
-    C = -(A * u + B * v) + 1e-6 * np.hypot(A, B)
+    n = len(us)
+    area = 0.0
+    for i in range(n):
+        area += us[i] * vs[(i + 1) % n] - us[(i + 1) % n] * vs[i]
+    sign = 1.0 if area >= 0 else -1.0
     rows = np.arange(y0, y1, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        bound = -(B[:, None] * rows[None, :] + C[:, None]) / A[:, None]  # edges x rows: where u crosses the edge
-    flat_out = ((A == 0)[:, None] & (B[:, None] * rows[None, :] + C[:, None] < 0)).any(axis=0)
-    lo = np.where((A > 0)[:, None], bound, -np.inf).max(axis=0)
-    hi = np.where((A < 0)[:, None], bound, np.inf).min(axis=0)
-    hi[flat_out] = -np.inf  # a horizontal edge: rows on its outer side are empty
-    cols = np.arange(x0, x1, dtype=np.float64)[None, :]
+    lo, hi = np.full(rows.shape, -np.inf), np.full(rows.shape, np.inf)
+    # per edge, in plain floats (a polygon has a handful): inside is A u + B v + C >= 0; the bound on u
+    # is an array over the rows only, so numpy's per-call cost is paid per edge, not per pixel
+    for i in range(n):
+        u, v, un, vn = us[i], vs[i], us[(i + 1) % n], vs[(i + 1) % n]
+        A, B = -sign * (vn - v), sign * (un - u)
+        C = -(A * u + B * v) + 1e-6 * math.hypot(A, B)
+        if A > 0:
+            np.maximum(lo, (B * rows + C) * (-1.0 / A), out=lo)
+        elif A < 0:
+            np.minimum(hi, (B * rows + C) * (-1.0 / A), out=hi)
+        else:  # a horizontal edge: rows on its outer side are empty
+            hi[B * rows + C < 0] = -np.inf
+    cols = np.arange(x0, x1, dtype=np.float64)
     return (cols >= lo[:, None]) & (cols <= hi[:, None])
 
 

@@ -80,36 +80,35 @@ def cylinder(o, dx: Arr, dy: Arr, dz: Arr, cx: float, cy: float, r: float, z0: f
 
 
 def box(o, dx: Arr, dy: Arr, dz: Arr, lo, hi) -> Hit:
-    """Axis-aligned box from corner `lo` to corner `hi` (slab method); hit from outside."""
-    t_near = None
-    t_far = None
-    axis = None
-    normals_sign = None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k, d in enumerate((dx, dy, dz)):
-            inv = 1.0 / d
-            t1 = (lo[k] - o[k]) * inv
-            t2 = (hi[k] - o[k]) * inv
-            tmin = np.minimum(t1, t2)
-            tmax = np.maximum(t1, t2)
-            tmin = np.where(np.isnan(tmin), -INF, tmin)
-            tmax = np.where(np.isnan(tmax), INF, tmax)
-            sign = np.where(d > 0, -1.0, 1.0)  # entering face's normal faces back along the ray
-            if t_near is None:
-                t_near, t_far = tmin, tmax
-                axis = np.zeros(d.shape, np.int8)
-                normals_sign = sign
+    """Axis-aligned box from corner `lo` to corner `hi`, hit from outside.
+
+    Why per face rather than the slab method over all three axes: seen from a point outside, a face can
+    be where a ray enters only if the point lies beyond that face's plane, so at most three faces (one
+    per axis, often two) are intersected, each a plane hit and a range check on the other two axes; the
+    entry point is where the slab method finds it (the largest such plane distance), with the same
+    normal, at about half the array work. From inside the box nothing is hit, as before.
+    """
+    d = (dx, dy, dz)
+    best = np.full(np.shape(dx), -INF, np.result_type(dx, np.float32))  # ray parameter of the entry, -inf: none
+    nx, ny, nz = np.zeros_like(best), np.zeros_like(best), np.zeros_like(best)
+    normal = (nx, ny, nz)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for k in range(3):
+            if o[k] < lo[k]:
+                plane, sign = lo[k], -1.0  # the face's outward normal points back at the origin
+            elif o[k] > hi[k]:
+                plane, sign = hi[k], 1.0
             else:
-                bigger = tmin > t_near
-                axis = np.where(bigger, np.int8(k), axis)
-                normals_sign = np.where(bigger, sign, normals_sign)
-                t_near = np.maximum(t_near, tmin)
-                t_far = np.minimum(t_far, tmax)
-    hit = (t_near <= t_far) & (t_near > _EPS)
-    t = np.where(hit, t_near, INF)
-    nx = np.where(axis == 0, normals_sign, 0.0)
-    ny = np.where(axis == 1, normals_sign, 0.0)
-    nz = np.where(axis == 2, normals_sign, 0.0)
+                continue  # between this axis' planes: neither face of it is an entry
+            i, j = (k + 1) % 3, (k + 2) % 3
+            t = (plane - o[k]) * (1.0 / d[k])
+            pi = o[i] + t * d[i]
+            pj = o[j] + t * d[j]
+            ok = (t > _EPS) & (t > best) & (pi >= lo[i]) & (pi <= hi[i]) & (pj >= lo[j]) & (pj <= hi[j])
+            np.copyto(best, t, where=ok)
+            for m in range(3):  # an edge pixel entered through two faces keeps the later (as the slab method)
+                np.copyto(normal[m], sign if m == k else 0.0, where=ok)
+    t = np.where(best > 0.0, best, INF)
     return t, nx, ny, nz
 
 
