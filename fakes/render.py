@@ -130,7 +130,8 @@ class Renderer:
         self.effects: list[CameraEffect] = list(effects)
         self.depth = bool(depth)
         self._grid_cache: dict[float, tuple[np.ndarray, np.ndarray, Intrinsics]] = {}
-        self._static = None  # (key, zbuf, ids, shade, palette) of the last static layer
+        self._static = None  # (key, colours) of the static layer kept in the static buffers
+        self._last_static_key = None  # the key of the last static layer drawn
         self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
         self.camera = CameraModel(world.spec, self.width, self.height, world.noise_rng)
         vig = self.camera.vignette
@@ -291,29 +292,37 @@ class Renderer:
         """Room plus obstacles, occluders and distractors: redrawn only when the camera or the set changes.
 
         A robot that waits (at an obstacle, for a target's start delay) then pays only for the targets.
+        The layer is drawn straight into this frame's buffers; a clean copy of it is kept only once the
+        same layer comes twice in a row (the camera stood still), since a moving camera, the usual case,
+        never reuses it: copying it aside on every frame cost three frame-sized copies for nothing.
         """
         w, cam = self.world, scene.camera
         key = (cam, round(float(scene.zoom), 4),
                tuple(i for i, ob in enumerate(w.spec.obstacles) if ob in scene.obstacles),
                tuple(i for i, oc in enumerate(w.spec.occluders) if oc in scene.occluders))
         B = self._buffers((self.height, self.width))
-        if self._static is None or self._static[0] != key:
-            img8, ids, zbuf = B["static8"], B["static_ids"], B["static_z"]
-            fwd, right, down = axes
-            draw_room(room_faces(w.spec, w.seed), o, fwd, right, down, intr, img8, B["tmp8"])
-            ids.fill(0)
-            if self.depth:
-                np.copyto(zbuf, exit_depth(w.spec.room, o, *rays.at((slice(None), slice(None)))))
-            else:  # nobody reads it: the room's depth is worked out only where an object is drawn (`_draw`)
-                zbuf.fill(np.inf)
-            colours: list[tuple[float, float, float]] = []
-            for obj in static_objects(scene, w.spec):
-                self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, img8, colours)
-            self._static = (key, img8, zbuf, ids, colours)
-        _, img8, zbuf, ids, colours = self._static
-        np.copyto(B["frame_img8"], img8)
-        np.copyto(B["frame_ids"], ids)
-        return B["frame_img8"], zbuf.copy(), B["frame_ids"], list(colours)
+        img8, ids = B["frame_img8"], B["frame_ids"]
+        if self._static is not None and self._static[0] == key:
+            np.copyto(img8, B["static8"])
+            np.copyto(ids, B["static_ids"])
+            return img8, B["static_z"].copy(), ids, list(self._static[1])
+        fwd, right, down = axes
+        draw_room(room_faces(w.spec, w.seed), o, fwd, right, down, intr, img8, B["tmp8"])
+        ids.fill(0)
+        if self.depth:
+            zbuf = exit_depth(w.spec.room, o, *rays.at((slice(None), slice(None))))
+        else:  # nobody reads it: the room's depth is worked out only where an object is drawn (`_draw`)
+            zbuf = np.full((self.height, self.width), np.inf, np.float32)
+        colours: list[tuple[float, float, float]] = []
+        for obj in static_objects(scene, w.spec):
+            self._draw(obj, cam, o, rays, axes, intr, zbuf, ids, img8, colours)
+        if key == self._last_static_key:  # the same layer twice in a row: keep it for the frames to come
+            np.copyto(B["static8"], img8)
+            np.copyto(B["static_ids"], ids)
+            np.copyto(B["static_z"], zbuf)
+            self._static = (key, tuple(colours))
+        self._last_static_key = key
+        return img8, zbuf, ids, colours
 
     def _draw(self, obj, cam, o, rays, axes, intr, zbuf, ids, img8, colours, gloss: float = 0.0,
               highlights: list | None = None):
@@ -359,12 +368,14 @@ class Renderer:
         if hit.any():
             amb = self.world.spec.lighting.ambient
             with np.errstate(invalid="ignore"):  # normals off the shape may be NaN; only hits are kept
-                lam = amb + (1.0 - amb) * (0.5 + 0.5 * (nx * _LX + ny * _LY + nz * _LZ))
-                lam = np.where(hit, lam, 0.0).astype(np.float32)
+                lam = (nx * _LX + ny * _LY + nz * _LZ).astype(np.float32, copy=False)
+                # amb + (1 - amb) (0.5 + 0.5 cos), per channel times the colour, rounded and saturated:
+                # one C pass over the box, no 3-channel float temporary
+                pix = cv2.merge([cv2.convertScaleAbs(lam, alpha=0.5 * (1.0 - amb) * c, beta=(0.5 + 0.5 * amb) * c)
+                                 for c in colours[-1]])
             np.copyto(zs, t, where=hit)  # in place, through the views
             np.copyto(ids[sub], np.int16(oid), where=hit)
-            pix = cv2.convertScaleAbs(lam[:, :, None] * np.asarray(colours[-1], np.float32))
-            np.copyto(img8[sub], pix, where=hit[:, :, None])
+            cv2.copyTo(pix, hit.view(np.uint8), img8[sub])
             if gloss > 0 and highlights is not None:
                 inv = 1.0 / np.sqrt(sx * sx + sy * sy + sz * sz)  # the view direction is -ray
                 hx, hy, hz = _LX - sx * inv, _LY - sy * inv, _LZ - sz * inv

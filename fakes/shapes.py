@@ -21,20 +21,22 @@ Hit = tuple[Arr, Arr, Arr, Arr]  # t, nx, ny, nz
 
 
 def sphere(o, dx: Arr, dy: Arr, dz: Arr, c, r: float) -> Hit:
-    """Nearest positive hit on a sphere of radius `r` at `c`."""
+    """Nearest positive hit on a sphere of radius `r` at `c`.
+
+    Normals are meaningful where `t` is finite (elsewhere they may be anything, NaN included), as for
+    the cylinder: a miss is a NaN root, which every comparison rejects, so nothing is masked twice.
+    """
     ox, oy, oz = o[0] - c[0], o[1] - c[1], o[2] - c[2]
     a = dx * dx + dy * dy + dz * dz
     b = ox * dx + oy * dy + oz * dz  # half of the usual b
     cc = ox * ox + oy * oy + oz * oz - r * r
-    disc = b * b - a * cc
-    hit = disc >= 0.0
-    root = np.sqrt(np.where(hit, disc, 0.0))
-    t = (-b - root) / a
-    hit &= t > _EPS
-    t = np.where(hit, t, INF)
-    tt = np.where(hit, t, 0.0)
-    inv_r = 1.0 / r
-    return t, (ox + tt * dx) * inv_r, (oy + tt * dy) * inv_r, (oz + tt * dz) * inv_r
+    with np.errstate(invalid="ignore", over="ignore"):
+        t = (-b - np.sqrt(b * b - a * cc)) / a  # NaN where the ray misses
+        hit = t > _EPS
+        inv_r = 1.0 / r
+        nx, ny, nz = (ox + t * dx) * inv_r, (oy + t * dy) * inv_r, (oz + t * dz) * inv_r
+    t[~hit] = INF
+    return t, nx, ny, nz
 
 
 def cylinder(o, dx: Arr, dy: Arr, dz: Arr, cx: float, cy: float, r: float, z0: float, z1: float) -> Hit:
