@@ -390,10 +390,17 @@ class World:
         """Ground truth for one target now, relative to the robot and its camera."""
         tgt = self.find_target(name_or_index)
         cam = self.camera_pose()
-        dist = math.dist((cam.x, cam.y, cam.z), (tgt.x, tgt.y, tgt.z))
-        bearing = wrap_angle(math.atan2(tgt.y - cam.y, tgt.x - cam.x) - self.body.theta)
+        dist, bearing = self.range_bearing(name_or_index)
         seen = tgt.visible and self.line_of_sight((cam.x, cam.y, cam.z), (tgt.x, tgt.y, tgt.z))
         return TargetTruth(tgt.name, dist, bearing, seen, tgt.x, tgt.y, tgt.z)
+
+    def range_bearing(self, name_or_index: str | int = 0) -> tuple[float, float]:
+        """(distance m from the camera, bearing rad from the body's heading) of one target now: `truth`
+        without its line-of-sight test, which the run's metrics read every tick and never use."""
+        tgt = self.find_target(name_or_index)
+        cam = self.camera_pose()
+        dist = math.dist((cam.x, cam.y, cam.z), (tgt.x, tgt.y, tgt.z))
+        return dist, wrap_angle(math.atan2(tgt.y - cam.y, tgt.x - cam.x) - self.body.theta)
 
     def active_faults(self, now: float | None = None) -> set[tuple[str, str]]:
         """Scripted faults in force at `now` s, as (device, kind): ("camera", "freeze"), ("base", "error"), ..."""

@@ -60,8 +60,7 @@ def _truth_fn(robot: Robot):
         return None
 
     def truth(_now: float):
-        t = world.truth(0)
-        return t.distance, t.bearing
+        return world.range_bearing(0)
 
     return truth
 

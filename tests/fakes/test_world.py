@@ -257,6 +257,18 @@ def test_truth_bearing_is_relative_to_robot_heading_left_positive():
     assert w.truth(0).bearing == pytest.approx(math.pi / 4)
 
 
+def test_range_bearing_is_the_truths_distance_and_bearing_without_a_line_of_sight_test(monkeypatch):
+    """The run's metrics read only distance and bearing every tick: they get them without the segment test."""
+    w = _world({"robot": {"x": 1.0, "y": 3.0, "theta": 0.3},
+                "targets": [{"name": "ball", "path": {"waypoints": [[5.0, 3.5]]}}],
+                "occluders": [{"x": 3.0, "y": 3.0, "width": 1.0, "height": 1.5, "angle": math.pi / 2}]})
+    t = w.truth("ball")
+    calls = []
+    monkeypatch.setattr(w, "line_of_sight", lambda a, b: calls.append((a, b)) or True)
+    assert w.range_bearing("ball") == (t.distance, t.bearing) and w.range_bearing(0) == (t.distance, t.bearing)
+    assert calls == []
+
+
 def test_targets_appear_and_disappear():
     w = _world({"targets": [{"appear_at": 2.0, "disappear_at": 4.0}]})
     seen = []
