@@ -194,25 +194,30 @@ class CameraModel:
         return self.tint * self.exposure * self.white_balance
 
     def meter(self, img: np.ndarray, now: float) -> None:
-        """Advance the exposure and white-balance loops on a drawn frame (exposed, before noise)."""
+        """Advance the exposure and white-balance loops on a drawn frame (exposed, before noise).
+
+        On three floats in plain Python: numpy's per-call cost on 3-vectors was most of this step.
+        """
         dt = 0.0 if self._last_time is None else max(0.0, now - self._last_time)
         self._last_time = now
-        means = np.array(cv2.mean(img)[:3], np.float64)
+        means = cv2.mean(img)[:3]
         ae, awb = self.spec.auto_exposure, self.spec.auto_white_balance
         if ae.enabled and dt > 0:
-            luma = max(float(np.dot(_LUMA_BGR, means)), 0.5)
+            luma = max(_LUMA_BGR[0] * means[0] + _LUMA_BGR[1] * means[1] + _LUMA_BGR[2] * means[2], 0.5)
             e_max = ae.max_exposure / ae.unit_exposure * ae.max_gain
             e_min = _MIN_EXPOSURE / ae.unit_exposure
             want = min(max(self.exposure * ae.target / luma, e_min), e_max)
             a = 1.0 - math.exp(-dt / ae.time_constant)
             self.exposure = math.exp(math.log(self.exposure) + a * (math.log(want) - math.log(self.exposure)))
         if awb.enabled and dt > 0:
-            raw = np.maximum(means / self.white_balance, 0.5)  # what the sensor saw before white balance
-            grey = np.exp(np.log(raw).mean())
-            want = np.clip((grey / raw) ** awb.strength, 0.5, 2.0)
-            want /= want[1]  # green fixed, as camera ISPs do
+            wb = [float(g) for g in self.white_balance]
+            raw = [max(m / g, 0.5) for m, g in zip(means, wb)]  # what the sensor saw before white balance
+            grey = math.exp(sum(math.log(r) for r in raw) / 3.0)
+            want = [min(max((grey / r) ** awb.strength, 0.5), 2.0) for r in raw]
+            want = [v / want[1] for v in want]  # green fixed, as camera ISPs do
             a = 1.0 - math.exp(-dt / awb.time_constant)
-            self.white_balance = np.exp(np.log(self.white_balance) + a * (np.log(want) - np.log(self.white_balance)))
+            self.white_balance = np.array([math.exp(math.log(g) + a * (math.log(v) - math.log(g)))
+                                           for g, v in zip(wb, want)])
 
     # ------------------------------------------------------------ optics
     def _vignette_map(self) -> np.ndarray:
