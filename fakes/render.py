@@ -218,11 +218,10 @@ class Renderer:
         sigma_table = cm.sigma_table() if cm.noise_bank is not None else None
         light = np.float32(scene.light_gain)
         gains = cm.channel_gains() * float(light)  # BGR: light level and colour, exposure, white balance
-        # exposure as a table per channel (each level times its gain, rounded and saturated), then the
-        # vignetting (a byte map scaled by 1/255): on bytes, a quarter of the memory a float frame moves
-        lut = B["lut"]
-        lut[:, 0, :] = np.clip(np.rint(np.arange(256)[:, None] * gains[None, :]), 0, 255)
-        frame = cv2.LUT(img8, lut, dst=B["frame8"])
+        # exposure as a gain per channel (each level times its gain, rounded and saturated: `cv2.transform`
+        # by the diagonal matrix, a third of the time a table per channel took), then the vignetting (a
+        # byte map scaled by 1/255): on bytes, a quarter of the memory a float frame moves
+        frame = cv2.transform(img8, np.diag(gains), dst=B["frame8"])
         if self._vignette8 is not None:
             cv2.multiply(frame, self._vignette8, dst=frame, scale=1.0 / 255.0)
         for sub, oid, spec_ in highlights:  # white light off a glossy ball, after any nearer object is drawn
@@ -426,7 +425,6 @@ class Renderer:
             buf = {"static_z": np.empty(shape, np.float32)}
             buf.update({k: np.empty(shape, np.int16) for k in ("static_ids", "frame_ids")})
             buf.update({k: np.empty(shape + (3,), np.uint8) for k in ("static8", "frame_img8", "tmp8", "frame8")})
-            buf["lut"] = np.empty((256, 1, 3), np.uint8)
             self._work = {shape: buf}
         return buf
 
