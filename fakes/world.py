@@ -128,6 +128,7 @@ class World:
         self._paths = [ScriptedPath(t.path) for t in spec.targets]
         self.targets = [SimTarget(t.name, t.shape, t.colour, t.size, t) for t in spec.targets]
         self._contacts: tuple[float, ...] = ()
+        self._contacts_at: tuple | None = None  # `_contacts_key()` when `_contacts` was worked out
         self._clearance: tuple[float, float, float, float] | None = None  # (time, x, y, distance) of the last
         self._solids_at: float | None = None
         self._solids: tuple[tuple, tuple, tuple, tuple] = ((), (), (), ())
@@ -143,7 +144,7 @@ class World:
         self._update_targets(dt)
         b = self.body
         px, py = b.x, b.y
-        b.blocked, b.blocked_rear = self._blocked(self._compute_contacts())
+        b.blocked, b.blocked_rear = self._blocked(self._contacts_now())
         b.step(dt)
         if self._penetrates(b.x, b.y, b.radius):
             x, y = self._push_out(b.x, b.y, b.radius)
@@ -239,8 +240,27 @@ class World:
     def _penetrates(self, x: float, y: float, r: float) -> bool:
         return any(dist < r - 1e-9 for dist, _, _ in self._closest_points(x, y))
 
+    def _contacts_key(self) -> tuple:
+        """Everything the contact pass depends on: the body's pose and size, the solids present."""
+        b = self.body
+        return (b.x, b.y, b.theta, b.radius, self._static_solids()[:2],
+                tuple((t.x, t.y, t.size) for t in self.targets if t.spec.solid and t.visible))
+
+    def _contacts_now(self) -> tuple[float, ...]:
+        """The contacts at the start of a step: those the last step ended with while none of what they depend
+        on has changed (the usual case: the body moves only in `step`, the obstacles rarely), else anew.
+
+        Why: the contact pass is a third of a physics step, and a step made it twice.
+        """
+        c = self._clearance
+        if c is not None and self._contacts_at == self._contacts_key():
+            self._clearance = (self.time,) + c[1:]
+            return self._contacts
+        return self._compute_contacts()
+
     def _compute_contacts(self) -> tuple[float, ...]:
         b = self.body
+        self._contacts_at = self._contacts_key()
         out = []
         nearest = math.inf
         for dist, px, py in self._closest_points(b.x, b.y):

@@ -134,6 +134,33 @@ def test_box_obstacle_blocks_the_body_and_is_felt_ahead():
     assert w.body.x < face - w.body.radius - 0.1 and not w.body.blocked and w.contacts() == ()
 
 
+def test_a_step_reuses_the_last_contacts_only_while_nothing_they_depend_on_changed(monkeypatch):
+    """The contact pass runs once a step while the body moves only in `step`; moved from outside, or an
+    obstacle appearing, makes the start of the next step work them out anew (and block the body)."""
+    w = _world({"robot": {"x": 1.0, "y": 3.0, "theta": 0.0},
+                "obstacles": [{"shape": "box", "x": 3.0, "y": 1.0, "size": [1.0, 1.0], "appear_at": 1.0}]})
+    calls = []
+    real = w._compute_contacts
+    monkeypatch.setattr(w, "_compute_contacts", lambda: calls.append(w.time) or real())
+    w.body.command(0.2, 0.0)
+    for _ in range(10):
+        w.step(0.02)
+    assert len(calls) == 10  # one a step, not two
+    w.body.command(0.0, 0.0)
+    for _ in range(5):
+        w.step(0.02)
+    w.body.x, w.body.y = 2.5 - w.body.radius, 3.0 - 2.0  # put against where the box will be, from outside
+    del calls[:]
+    w.step(0.02)
+    assert len(calls) == 2 and not w.body.blocked  # moved: worked out anew; the box is not there yet
+    while w.time < 1.0 - 1e-9:
+        w.step(0.02)
+    w.body.command(0.3, 0.0)
+    w.step(0.02)
+    assert w.body.blocked and len(w.contacts()) == 1  # it appeared: felt at the start of the step
+    assert w.body.x == pytest.approx(2.5 - w.body.radius, abs=1e-9)
+
+
 _CLUTTER = {"room": {"width": 4, "depth": 3}, "robot": {"x": 0.6, "y": 1.5},
             "obstacles": [{"shape": "box", "x": 2.0, "y": 1.5, "size": [0.6, 0.4]},
                           {"shape": "cylinder", "x": 3.0, "y": 0.6, "radius": 0.3},
