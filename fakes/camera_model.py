@@ -134,6 +134,21 @@ class Lens:
         f = 1.0 + self.k1 * r2 + self.k2 * r2 * r2
         return intr.cx + intr.fx * x * f, intr.cy + intr.fy * y * f
 
+    def monotone(self, intr: Intrinsics) -> bool:
+        """Whether the lens keeps the order of the pixels: along every row of ideal pixel centres the distorted
+        u grows, down every column the distorted v grows. Then the extremes of a set of pixels' distorted
+        positions are at its rows' and columns' end pixels (`frame_truth`). Worked out once per intrinsics."""
+        key = ("monotone", intr.width, intr.height, round(intr.fx, 6), round(intr.fy, 6), intr.cx, intr.cy)
+        m = self._maps.get(key)
+        if m is None:
+            u, v = self.distort(np.arange(intr.width, dtype=np.float64)[None, :],
+                                np.arange(intr.height, dtype=np.float64)[:, None], intr)
+            m = bool(np.all(np.diff(u, axis=1) > 0) and np.all(np.diff(v, axis=0) > 0))
+            if len(self._maps) > 32:
+                self._maps.clear()
+            self._maps[key] = m
+        return m
+
     def maps(self, intr: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
         """cv2.remap tables (fixed point): for each distorted output pixel, the ideal pixel it shows."""
         key = (intr.width, intr.height, round(intr.fx, 6), round(intr.fy, 6), intr.cx, intr.cy)

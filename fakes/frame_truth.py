@@ -54,11 +54,26 @@ class FrameTruth:
 
 
 
+def _extremes(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of each row's first and last set pixel and each column's top and bottom one."""
+    h, w = mask.shape
+    r = np.flatnonzero(mask.any(axis=1))
+    c = np.flatnonzero(mask.any(axis=0))
+    left, right = mask[r].argmax(axis=1), w - 1 - mask[r, ::-1].argmax(axis=1)
+    top, bottom = mask[:, c].argmax(axis=0), h - 1 - mask[::-1, c].argmax(axis=0)
+    return np.concatenate([r, r, top, bottom]), np.concatenate([left, right, c, c])
+
+
 def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, target_ids: dict,
-                distort: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
-                ) -> FrameTruth:
+                distort: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
+                distort_monotone: bool = False) -> FrameTruth:
     """Each target's box and centre in the image (through the lens's `distort` of ideal pixel positions, if
-    any), its distance and bearings, from the id buffer the renderer drew (ideal, undistorted pixels)."""
+    any), its distance and bearings, from the id buffer the renderer drew (ideal, undistorted pixels).
+
+    `distort_monotone` says the lens keeps every row's pixels in order across and every column's down
+    (`Lens.monotone`): the silhouette's box is then where the lens puts its rows' and columns' end pixels,
+    the same box as from all of its pixels, at a fraction of the work.
+    """
     cam = scene.camera
     out = []
     for i, tg in enumerate(scene.targets):
@@ -78,7 +93,7 @@ def frame_truth(scene, fwd, right, down, intr: Intrinsics, ids: np.ndarray, targ
             mask = ids[y0:y1, x0:x1] == oid
             npx = int(np.count_nonzero(mask))
             if npx and distort is not None:  # where the lens puts the silhouette's pixels
-                ys, xs = np.nonzero(mask)
+                ys, xs = _extremes(mask) if distort_monotone else np.nonzero(mask)
                 us, vs = distort(xs + x0, ys + y0)
                 bx0 = min(max(int(np.rint(us.min())), 0), intr.width - 1)
                 by0 = min(max(int(np.rint(vs.min())), 0), intr.height - 1)

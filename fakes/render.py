@@ -244,7 +244,8 @@ class Renderer:
             frame = fimg
         out = cm.quantise(frame, scene.noise_offset if sigma_table is not None else None, sigma_table)
         distort = (lambda u, v: cm.lens.distort(u, v, intr)) if cm.lens.active else None
-        truth = frame_truth(scene, fwd, right, down, intr, ids, target_ids, distort)
+        truth = frame_truth(scene, fwd, right, down, intr, ids, target_ids, distort,
+                            distort is not None and cm.lens.monotone(intr))
         return out, zbuf, truth
 
     def _blur(self, img: np.ndarray, scene: Scene, cam: CameraPose, intr: Intrinsics, t_exp: float,

@@ -7,6 +7,8 @@ import math
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fakes.camera_model import Lens, line_kernel, noise_sigma_table
 from fakes.render import Renderer
@@ -171,6 +173,35 @@ def test_lens_maps_invert_the_forward_model():
     mx, my = cv2.convertMaps(m1, m2, cv2.CV_32FC1)
     u, v = lens.distort(mx, my, intr)  # the ideal pixel each output pixel shows lands on that output pixel
     assert np.abs(u - np.arange(W)[None, :]).max() < 0.05 and np.abs(v - np.arange(H)[:, None]).max() < 0.05
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-0.6, 0.6), st.floats(-0.3, 0.3), st.integers(0, 2**32 - 1), st.floats(0.02, 0.6))
+def test_the_silhouettes_box_from_its_end_pixels_is_the_box_from_all_of_them_through_an_orderly_lens(
+        k1, k2, seed, fill):
+    """Truth's shortcut: through a lens that keeps rows and columns in order, the distorted extremes of a
+    pixel set are those of its rows' and columns' end pixels; a lens that does not is told apart."""
+    from core.types import Intrinsics
+    from fakes.frame_truth import _extremes
+
+    intr = Intrinsics.from_fov(W, H, HFOV)
+    lens = Lens(k1, k2)
+    rng = np.random.default_rng(seed)
+    mask = np.zeros((H, W), bool)
+    y0, x0 = rng.integers(0, H - 2), rng.integers(0, W - 2)
+    y1, x1 = rng.integers(y0 + 1, H + 1), rng.integers(x0 + 1, W + 1)
+    mask[y0:y1, x0:x1] = rng.random((y1 - y0, x1 - x0)) < fill  # ragged: holes and stray pixels
+    mask[y0, x0] = True
+    u, v = lens.distort(np.arange(W, dtype=float)[None, :], np.arange(H, dtype=float)[:, None], intr)
+    orderly = bool(np.all(np.diff(u, axis=1) > 0) and np.all(np.diff(v, axis=0) > 0))
+    assert lens.monotone(intr) == orderly
+    if orderly:
+        ys, xs = np.nonzero(mask)
+        ey, ex = _extremes(mask)
+        assert mask[ey, ex].all()
+        ua, va = lens.distort(xs, ys, intr)
+        ue, ve = lens.distort(ex, ey, intr)
+        assert (ue.min(), ue.max(), ve.min(), ve.max()) == (ua.min(), ua.max(), va.min(), va.max())
 
 
 def test_jpeg_compression_leaves_its_blocks():
