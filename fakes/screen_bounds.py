@@ -15,7 +15,6 @@ from core.types import Intrinsics
 
 NEAR = 0.01  # m
 CLIP = 1e-6  # m: the primitives hit only at depths past their epsilon (fakes.shapes), so nothing nearer is drawn
-_PAIRS = {n: tuple(np.array(ij) for ij in zip(*[(i, j) for i in range(n) for j in range(i + 1, n)])) for n in (4, 8)}
 
 
 def corners(kind: str, params) -> np.ndarray:
@@ -44,25 +43,27 @@ def hull_box(cam, fwd, right, down, intr: Intrinsics, corners: np.ndarray, width
     drawn (every vertex in front, and each crossing of the clip plane on a segment between two
     vertices), which bounds every pixel the shape can hit.
     """
-    v = corners - np.array((cam.x, cam.y, cam.z))
-    cc = v @ np.array((right, down, fwd)).T  # camera frame: x right, y down, z along the optical axis
-    z = cc[:, 2]
-    front = z > CLIP
-    if not front.any():
+    # in plain floats: eight points or fewer, where numpy's per-call cost was most of the work
+    ox, oy, oz = cam.x, cam.y, cam.z
+    cc = []
+    for x, y, z in np.asarray(corners, float).tolist():
+        vx, vy, vz = x - ox, y - oy, z - oz
+        cc.append((vx * right[0] + vy * right[1] + vz * right[2], vx * down[0] + vy * down[1] + vz * down[2],
+                   vx * fwd[0] + vy * fwd[1] + vz * fwd[2]))
+    pts = [p for p in cc if p[2] > CLIP]
+    if not pts:
         return None
-    pts = cc[front]
-    if not front.all():
-        i, j = _PAIRS[len(corners)]
-        zi, zj = z[i], z[j]
-        cross = (zi - CLIP) * (zj - CLIP) < 0.0
-        i, j = i[cross], j[cross]
-        f = (CLIP - z[i]) / (z[j] - z[i])
-        cut = cc[i] + f[:, None] * (cc[j] - cc[i])
-        cut[:, 2] = CLIP
-        pts = np.concatenate([pts, cut])
-    u = intr.cx + intr.fx * pts[:, 0] / pts[:, 2]
-    w = intr.cy + intr.fy * pts[:, 1] / pts[:, 2]
-    u0, u1, v0, v1 = float(u.min()), float(u.max()), float(w.min()), float(w.max())
+    if len(pts) < len(cc):
+        n = len(cc)
+        for i in range(n):
+            for j in range(i + 1, n):
+                pi, pj = cc[i], cc[j]
+                if (pi[2] - CLIP) * (pj[2] - CLIP) < 0.0:
+                    f = (CLIP - pi[2]) / (pj[2] - pi[2])
+                    pts.append((pi[0] + f * (pj[0] - pi[0]), pi[1] + f * (pj[1] - pi[1]), CLIP))
+    u = [intr.cx + intr.fx * p[0] / p[2] for p in pts]
+    w = [intr.cy + intr.fy * p[1] / p[2] for p in pts]
+    u0, u1, v0, v1 = min(u), max(u), min(w), max(w)
     if u1 < -2 or v1 < -2 or u0 > width + 1 or v0 > height + 1:
         return None
     x0, x1 = max(0, int(math.floor(u0)) - 1), min(width, int(math.ceil(u1)) + 2)
