@@ -129,6 +129,7 @@ class World:
         self.targets = [SimTarget(t.name, t.shape, t.colour, t.size, t) for t in spec.targets]
         self._contacts: tuple[float, ...] = ()
         self._contacts_at: tuple | None = None  # `_contacts_key()` when `_contacts` was worked out
+        self._solid_targets = any(t.spec.solid for t in self.targets)
         self._clearance: tuple[float, float, float, float] | None = None  # (time, x, y, distance) of the last
         self._solids_at: float | None = None
         self._solids: tuple[tuple, tuple, tuple, tuple] = ((), (), (), ())
@@ -243,8 +244,10 @@ class World:
     def _contacts_key(self) -> tuple:
         """Everything the contact pass depends on: the body's pose and size, the solids present."""
         b = self.body
-        return (b.x, b.y, b.theta, b.radius, self._static_solids()[:2],
-                tuple((t.x, t.y, t.size) for t in self.targets if t.spec.solid and t.visible))
+        solids = self._static_solids()
+        moving = tuple((t.x, t.y, t.size) for t in self.targets if t.spec.solid and t.visible) \
+            if self._solid_targets else ()
+        return (b.x, b.y, b.theta, b.radius, solids[0], solids[1], moving)
 
     def _contacts_now(self) -> tuple[float, ...]:
         """The contacts at the start of a step: those the last step ended with while none of what they depend
@@ -252,15 +255,15 @@ class World:
 
         Why: the contact pass is a third of a physics step, and a step made it twice.
         """
-        c = self._clearance
-        if c is not None and self._contacts_at == self._contacts_key():
+        c, key = self._clearance, self._contacts_key()
+        if c is not None and self._contacts_at == key:
             self._clearance = (self.time,) + c[1:]
             return self._contacts
-        return self._compute_contacts()
+        return self._compute_contacts(key)
 
-    def _compute_contacts(self) -> tuple[float, ...]:
+    def _compute_contacts(self, key: tuple | None = None) -> tuple[float, ...]:
         b = self.body
-        self._contacts_at = self._contacts_key()
+        self._contacts_at = self._contacts_key() if key is None else key
         out = []
         nearest = math.inf
         for dist, px, py in self._closest_points(b.x, b.y):

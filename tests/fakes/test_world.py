@@ -141,7 +141,7 @@ def test_a_step_reuses_the_last_contacts_only_while_nothing_they_depend_on_chang
                 "obstacles": [{"shape": "box", "x": 3.0, "y": 1.0, "size": [1.0, 1.0], "appear_at": 1.0}]})
     calls = []
     real = w._compute_contacts
-    monkeypatch.setattr(w, "_compute_contacts", lambda: calls.append(w.time) or real())
+    monkeypatch.setattr(w, "_compute_contacts", lambda *a: calls.append(w.time) or real(*a))
     w.body.command(0.2, 0.0)
     for _ in range(10):
         w.step(0.02)
