@@ -188,7 +188,7 @@ class Renderer:
 
         The static layer (room, obstacles, occluders, distractors; bytes at unit light) is reused while
         the camera and the set of objects stand still; only the targets are drawn into a copy of it
-        every frame. Camera order: exposure, white balance and the light (one table per channel), the
+        every frame. Camera order: exposure, white balance and the light (a gain per channel), the
         vignetting, specular highlights, metering for the next frame's exposure, motion blur and
         defocus, lens distortion, the `effects` (on a float32 copy), sensor noise and quantisation, JPEG.
         From the exposure on, the frame is bytes: a quarter of the memory a float frame moves.
