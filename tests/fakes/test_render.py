@@ -237,16 +237,33 @@ def test_distractors_are_drawn_where_declared():
     assert abs(cx - (W - 1) / 2) < 1.0 and abs(cy - (H - 1) / 2) < 1.0  # patch centre on the optical axis
 
 
-def test_cached_static_layer_gives_the_same_image_as_a_fresh_render():
-    spec = load_world(DEFAULT_WORLD, ["camera_noise.sigma=0", "camera_noise.shot=0"])
+def test_cached_static_layer_gives_the_same_image_as_a_fresh_render(monkeypatch):
+    """The static layer is kept once it comes twice in a row (the camera stood still), then reused; a
+    moving camera's layer is never copied aside. Either way the picture is a fresh render's."""
+    import fakes.render as render_mod
+
+    rooms = []
+    real = render_mod.draw_room
+    monkeypatch.setattr(render_mod, "draw_room", lambda *a, **k: rooms.append(1) or real(*a, **k))
+    spec = load_world(DEFAULT_WORLD, ["camera_noise.sigma=0", "camera_noise.shot=0",  # the camera's loops
+                                      "camera.auto_exposure.enabled=false",  # would tell the 3rd frame from a 1st
+                                      "camera.auto_white_balance.enabled=false"])
     w = World(spec)
     r = Renderer(w, 160, 120, HFOV)
     r.render(0.0)
-    w.step(6.0)  # the ball moves, the camera does not: the static layer is reused
-    cached = r.render(6.0)
+    for t in (3.0, 6.0):  # the ball moves, the camera does not: drawn again once, then reused
+        w.step(3.0)
+        cached = r.render(t)
+    assert len(rooms) == 2
     fresh = Renderer(w, 160, 120, HFOV).render(6.0)
     assert np.array_equal(cached[0], fresh[0]) and np.array_equal(cached[1], fresh[1])
     assert cached[2] == fresh[2]
+    w.head.pan += 0.2  # moved: drawn afresh, not from the kept layer
+    before = len(rooms)
+    moved = r.render(6.0)
+    assert len(rooms) == before + 1
+    fresh = Renderer(w, 160, 120, HFOV).render(6.0)
+    assert np.array_equal(moved[0], fresh[0]) and moved[2] == fresh[2]
 
 
 def test_an_object_reaching_behind_the_camera_is_intersected_only_where_it_can_appear(monkeypatch):
