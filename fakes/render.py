@@ -381,7 +381,8 @@ class Renderer:
                 hx, hy, hz = _LX - sx * inv, _LY - sy * inv, _LZ - sz * inv
                 with np.errstate(invalid="ignore"):
                     nh = (nx * hx + ny * hy + nz * hz) / np.sqrt(hx * hx + hy * hy + hz * hz)
-                    spec_ = np.where(hit, gloss * cv2.pow(np.clip(nh, 0.0, 1.0), _SHININESS), 0.0)  # an integer power: multiplies
+                    # cv2.pow: an integer power is a few multiplies, where np.power took logarithms
+                    spec_ = np.where(hit, gloss * cv2.pow(np.clip(nh, 0.0, 1.0), _SHININESS), 0.0)
                 highlights.append((sub, oid, spec_.astype(np.float32)))
         return oid, x0, y0, x1, y1, silhouette
 
