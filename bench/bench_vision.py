@@ -3,8 +3,9 @@
 Every sequence in the development set (`--sequences`, default
 `../shared/data/sequences` beside the repository: real OTB frames with a
 ground-truth box per frame) and the rendered sequences (bench/sequences.py)
-are tracked by each tracker, initialised once on the first frame's box.
-Printed per sequence: success (the share of frames after the first whose
+are tracked by each tracker, initialised once on the first frame's box; the
+trackers are stepped in turn on each frame (`run_interleaved`), so a burst
+of load from other jobs weighs on all of them alike. Printed per sequence: success (the share of frames after the first whose
 box has IoU >= 0.5 with the truth; on rendered frames only frames where the
 ball is wholly in view and unoccluded count), median ms per frame (CPU
 time of the update, `time.thread_time`, so other jobs on the machine weigh
@@ -27,7 +28,7 @@ own environment, bench/.venv, with opencv-contrib-python-headless at the
 project's opencv-python-headless version (plus numpy and pyyaml), and runs
 itself there:
 
-    .venv/bin/python bench/bench_vision.py             # ~3 min on 2 cores
+    .venv/bin/python bench/bench_vision.py             # ~3-5 min on 2 cores
     .venv/bin/python bench/bench_vision.py --quick     # 40 frames a sequence
     .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
     .venv/bin/python bench/bench_vision.py --wrong     # also every wrong real frame (centre error, sizes)
@@ -335,15 +336,21 @@ def occluded_sequences(real: list[Sequence], at: float = 0.5) -> list[Sequence]:
     return out
 
 
-def run_ours(seq: Sequence) -> Score:
-    """`robot track FRAMES --init BOX` with the default perception config."""
-    from robot.track import is_lost, make_pipeline
+class OursStepper:
+    """`robot track FRAMES --init BOX` with the default perception config, one frame at a time (so the
+    bench can step it in turn with the OpenCV trackers on the same frame)."""
 
-    cfg = PerceptionConfig()
-    score = Score()
-    pipe = make_pipeline(cfg, seq.frames[0], seq.truth[0], 60.0, 0.0)
-    prev = pipe.model.last if pipe.model is not None else None
-    for i in range(1, len(seq.frames)):
+    def __init__(self, seq: Sequence) -> None:
+        from robot.track import make_pipeline
+
+        self.seq, self.cfg, self.score = seq, PerceptionConfig(), Score()
+        self.pipe = make_pipeline(self.cfg, seq.frames[0], seq.truth[0], 60.0, 0.0)
+        self.prev = self.pipe.model.last if self.pipe.model is not None else None
+
+    def step(self, i: int) -> None:
+        from robot.track import is_lost
+
+        seq, cfg, score, pipe = self.seq, self.cfg, self.score, self.pipe
         t0 = time.thread_time()
         per = pipe.process(seq.frames[i], i / 30.0, seq=i)
         score.times.append(time.thread_time() - t0)
@@ -353,7 +360,7 @@ def run_ours(seq: Sequence) -> Score:
             score.hidden.append(0.0 if f is None or f.predicted else float(f.confidence))
         truth = seq.truth[i]
         if truth is None:
-            continue
+            return
         score.total += 1
         right = f is not None and f.box.iou(truth) >= 0.5
         score.hits += right
@@ -363,14 +370,58 @@ def run_ours(seq: Sequence) -> Score:
         score.trusted.append((not is_lost(per, cfg.model.lost), right))
         score.confidence.append((0.0 if f is None or f.predicted else float(f.confidence), right))
         st = pipe.model.last if pipe.model is not None else None
+        prev = self.prev
         if st is not None and prev is not None:
             size = math.sqrt(max(1, st.box.w * st.box.h))
             change = size / math.sqrt(max(1, prev.box.w * prev.box.h))
             step = math.hypot(st.centre[0] - prev.centre[0], st.centre[1] - prev.centre[1]) / size
             score.features.append((confidence_fit.features(st.psr_ratio, st.colour_ratio, st.peak, change, step),
                                    right))
-        prev = st
-    return score
+        self.prev = st
+
+
+class OpenCVStepper:
+    """An OpenCV tracker (KCF, CSRT) initialised on the first box, one frame at a time."""
+
+    def __init__(self, seq: Sequence, make) -> None:
+        self.seq, self.score, self.tr = seq, Score(), make()
+        b = seq.truth[0]
+        self.tr.init(seq.frames[0], (b.x, b.y, b.w, b.h))
+
+    def step(self, i: int) -> None:
+        seq, score = self.seq, self.score
+        t0 = time.thread_time()
+        ok, box = self.tr.update(seq.frames[i])
+        score.times.append(time.thread_time() - t0)
+        score.lost += not ok
+        truth = seq.truth[i]
+        if truth is None:
+            return
+        score.total += 1
+        score.hits += bool(ok) and Rect(*(int(round(v)) for v in box)).iou(truth) >= 0.5
+
+
+def run_ours(seq: Sequence) -> Score:
+    """`robot track FRAMES --init BOX` with the default perception config, alone."""
+    s = OursStepper(seq)
+    for i in range(1, len(seq.frames)):
+        s.step(i)
+    return s.score
+
+
+def run_interleaved(seq: Sequence, makers: dict) -> dict[str, Score]:
+    """Ours and each OpenCV tracker on the same sequence, stepped in turn frame by frame: every frame goes
+    to each tracker before the next frame, and the order rotates by one each frame. Why: timed one whole
+    sequence after another, a burst of load from other jobs on the machine could land on one tracker's
+    run only and move the ratios; interleaved, a burst hits all of them alike, and none is always first
+    on a frame (the first to read it also pays for bringing it into the cache)."""
+    steppers: list[tuple[str, object]] = [("ours", OursStepper(seq))]
+    steppers += [(name, OpenCVStepper(seq, make)) for name, make in makers.items()]
+    for i in range(1, len(seq.frames)):
+        k = i % len(steppers)
+        for _, s in steppers[k:] + steppers[:k]:
+            s.step(i)
+    return {name: s.score for name, s in steppers}
 
 
 def miss_row(frame: int, box: Rect | None, truth: Rect, confidence: float) -> tuple:
@@ -384,24 +435,6 @@ def miss_row(frame: int, box: Rect | None, truth: Rect, confidence: float) -> tu
     at = Rect(int(round(truth.x + truth.w / 2.0 - box.w / 2.0)), int(round(truth.y + truth.h / 2.0 - box.h / 2.0)),
               box.w, box.h)
     return (frame, box.iou(truth), ex, ey, confidence, f"{box.w}x{box.h}", f"{truth.w}x{truth.h}", at.iou(truth))
-
-
-def run_opencv(seq: Sequence, make) -> Score:
-    score = Score()
-    tr = make()
-    b = seq.truth[0]
-    tr.init(seq.frames[0], (b.x, b.y, b.w, b.h))
-    for i in range(1, len(seq.frames)):
-        t0 = time.thread_time()
-        ok, box = tr.update(seq.frames[i])
-        score.times.append(time.thread_time() - t0)
-        score.lost += not ok
-        truth = seq.truth[i]
-        if truth is None:
-            continue
-        score.total += 1
-        score.hits += bool(ok) and Rect(*(int(round(v)) for v in box)).iou(truth) >= 0.5
-    return score
 
 
 def ensure_contrib(argv: list[str]) -> int | None:
@@ -429,8 +462,10 @@ def ensure_contrib(argv: list[str]) -> int | None:
 
 
 def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool = False,
-                    occluder_at: float = 0.5) -> None:
-    makers = {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
+                    occluder_at: float = 0.5, makers: dict | None = None) -> None:
+    """Print the tables. `wrong`: also the table of every wrong real frame. `makers`: the OpenCV trackers
+    by the names the tables give them (default: KCF and CSRT from opencv-contrib)."""
+    makers = makers or {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
     rows, pooled = [], {"ours": [], "KCF": [], "CSRT": []}
     means = {k: [] for k in pooled}
     lost_total = 0
@@ -441,9 +476,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool 
     misses: list[tuple] = []
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
-        scores = {"ours": run_ours(seq)}
-        for name, make in makers.items():
-            scores[name] = run_opencv(seq, make)
+        scores = run_interleaved(seq, makers)
         o, k, c = scores["ours"], scores["KCF"], scores["CSRT"]
         hidden_conf[seq.name] = o.hidden
         rows.append((seq.name, f"{w}x{h}", len(seq.frames), o.success, o.median_ms, k.success, k.median_ms,
@@ -487,15 +520,17 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool 
     print(f"\nOurs against CSRT on the real sequences: mean success {mean['ours']:.3f} vs {mean['CSRT']:.3f}, "
           f"worst sequence at {worst:.2f}x CSRT's; median step {med['CSRT'] / med['ours']:.1f}x faster than CSRT, "
           f"{med['KCF'] / med['ours']:.2f}x KCF's speed; {lost_total} real frames reported lost.")
-    right = [tr for tr, ok in calib if ok]
-    wrong = [tr for tr, ok in calib if not ok]
-    print(f"Confidence threshold (perception.model.lost) on the real frames: {len(right)} right (IoU >= 0.5), "
-          f"{100 * sum(right) / max(1, len(right)):.1f} % of them trusted; {len(wrong)} wrong, "
-          f"{100 * (len(wrong) - sum(wrong)) / max(1, len(wrong)):.1f} % of them reported lost.")
+    right_trusted = [tr for tr, ok in calib if ok]
+    wrong_trusted = [tr for tr, ok in calib if not ok]
+    print(f"Confidence threshold (perception.model.lost) on the real frames: {len(right_trusted)} right (IoU >= "
+          f"0.5), {100 * sum(right_trusted) / max(1, len(right_trusted)):.1f} % of them trusted; "
+          f"{len(wrong_trusted)} wrong, "
+          f"{100 * (len(wrong_trusted) - sum(wrong_trusted)) / max(1, len(wrong_trusted)):.1f} % of them "
+          "reported lost.")
     print(separation(confs, threshold, hidden))
     for line in learnt_confidence(feats):
         print(line)
-    if wrong:
+    if wrong and misses:
         table("Wrong real frames (ours, IoU < 0.5): centre error in px (ours minus the truth's, +y down), and the "
               "IoU our box would have at the truth's centre", [
                   "sequence", "frame", "IoU", "centre error x", "centre error y", "confidence", "box", "truth",
