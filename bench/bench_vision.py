@@ -32,6 +32,7 @@ itself there:
     .venv/bin/python bench/bench_vision.py --quick     # 40 frames a sequence
     .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
     .venv/bin/python bench/bench_vision.py --wrong     # also every wrong real frame (centre error, sizes)
+    .venv/bin/python bench/bench_vision.py --block 10  # each tracker 10 frames in its turn (default 1)
 
 One OpenCV thread (cv2.setNumThreads(1)), as on a small robot computer.
 Nothing here is a timed assertion; the numbers go into
@@ -409,18 +410,24 @@ def run_ours(seq: Sequence) -> Score:
     return s.score
 
 
-def run_interleaved(seq: Sequence, makers: dict) -> dict[str, Score]:
-    """Ours and each OpenCV tracker on the same sequence, stepped in turn frame by frame: every frame goes
-    to each tracker before the next frame, and the order rotates by one each frame. Why: timed one whole
-    sequence after another, a burst of load from other jobs on the machine could land on one tracker's
-    run only and move the ratios; interleaved, a burst hits all of them alike, and none is always first
-    on a frame (the first to read it also pays for bringing it into the cache)."""
+def run_interleaved(seq: Sequence, makers: dict, block: int = 1) -> dict[str, Score]:
+    """Ours and each OpenCV tracker on the same sequence, stepped in turn: each tracker gets `block` frames
+    (default one), then the next tracker the same frames, before any of them goes on; the order rotates
+    by one each block. Why: timed one whole sequence after another, a burst of load from other jobs on
+    the machine could land on one tracker's run only and move the ratios; interleaved, a burst hits all
+    of them alike, and none is always first on a frame (the first to read it also pays for bringing it
+    into the cache). A block longer than one frame keeps each tracker's own data in the cache within the
+    block (one frame at a time, each starts every frame on caches the others have just filled)."""
+    if block < 1:
+        raise ValueError(f"interleaving block {block}: expected at least 1 frame")
     steppers: list[tuple[str, object]] = [("ours", OursStepper(seq))]
     steppers += [(name, OpenCVStepper(seq, make)) for name, make in makers.items()]
-    for i in range(1, len(seq.frames)):
-        k = i % len(steppers)
+    for n, start in enumerate(range(1, len(seq.frames), block)):
+        frames = range(start, min(len(seq.frames), start + block))
+        k = (n + 1) % len(steppers)
         for _, s in steppers[k:] + steppers[:k]:
-            s.step(i)
+            for i in frames:
+                s.step(i)
     return {name: s.score for name, s in steppers}
 
 
@@ -462,9 +469,10 @@ def ensure_contrib(argv: list[str]) -> int | None:
 
 
 def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool = False,
-                    occluder_at: float = 0.5, makers: dict | None = None) -> None:
+                    occluder_at: float = 0.5, makers: dict | None = None, block: int = 1) -> None:
     """Print the tables. `wrong`: also the table of every wrong real frame. `makers`: the OpenCV trackers
-    by the names the tables give them (default: KCF and CSRT from opencv-contrib)."""
+    by the names the tables give them (default: KCF and CSRT from opencv-contrib). `block`: frames each
+    tracker steps in its turn (`run_interleaved`)."""
     makers = makers or {"KCF": cv2.TrackerKCF_create, "CSRT": cv2.TrackerCSRT_create}
     rows, pooled = [], {"ours": [], "KCF": [], "CSRT": []}
     means = {k: [] for k in pooled}
@@ -476,7 +484,7 @@ def bench_sequences(real: list[Sequence], rendered: list[Sequence], wrong: bool 
     misses: list[tuple] = []
     for seq in real + rendered:
         h, w = seq.frames[0].shape[:2]
-        scores = run_interleaved(seq, makers)
+        scores = run_interleaved(seq, makers, block)
         o, k, c = scores["ours"], scores["KCF"], scores["CSRT"]
         hidden_conf[seq.name] = o.hidden
         rows.append((seq.name, f"{w}x{h}", len(seq.frames), o.success, o.median_ms, k.success, k.median_ms,
@@ -620,10 +628,14 @@ def main(argv: list[str] | None = None) -> int:
                     "error, confidence, sizes")
     ap.add_argument("--occluder-at", type=float, default=0.5, metavar="SHARE", help="the pasted occluder "
                     "starts this share of the way through each real sequence (default 0.5, the middle frame)")
+    ap.add_argument("--block", type=int, default=1, metavar="N", help="frames each tracker steps in its turn "
+                    "before the next tracker gets the same frames (default 1: frame by frame)")
     ap.add_argument("--here", action="store_true", help="never switch to bench/.venv (no KCF/CSRT without contrib)")
     args = ap.parse_args(argv)
     if not 0.0 < args.occluder_at < 1.0:
         ap.error(f"--occluder-at {args.occluder_at:g}: expected a share of the sequence between 0 and 1")
+    if args.block < 1:
+        ap.error(f"--block {args.block}: expected at least 1 frame")
     if not args.here:
         code = ensure_contrib(argv)
         if code is not None:
@@ -635,7 +647,7 @@ def main(argv: list[str] | None = None) -> int:
         root = args.sequences or default_sequences()
         limit = 40 if args.quick else None
         bench_sequences(real_sequences(root, limit), rendered_sequences(40 if args.quick else 120), args.wrong,
-                        args.occluder_at)
+                        args.occluder_at, block=args.block)
     else:
         print("\n(OpenCV contrib trackers not in this environment: run without --here)")
     if args.micro:

@@ -83,3 +83,16 @@ def test_the_wrong_frame_table_only_with_the_flag(capsys, flag):
     assert ("### Wrong real frames" in out) is flag
     if flag:
         assert "| far truth | 1 |" in out
+
+
+def test_a_block_of_frames_per_turn_then_the_next_tracker_gets_the_same_frames():
+    seq = short(8)
+    log: list[tuple[int, str]] = []
+    makers = {"A": lambda: Logged("A", log, seq), "B": lambda: Logged("B", log, seq)}
+    scores = run_interleaved(seq, makers, block=3)
+    # blocks 1-3, 4-6, 7: turns A B ours, then B ours A, then ours A B
+    assert log == [(1, "A"), (2, "A"), (3, "A"), (1, "B"), (2, "B"), (3, "B"),
+                   (4, "B"), (5, "B"), (6, "B"), (4, "A"), (5, "A"), (6, "A"), (7, "A"), (7, "B")]
+    assert all(len(s.times) == 7 for s in scores.values())
+    with pytest.raises(ValueError, match="at least 1 frame"):
+        run_interleaved(seq, makers, block=0)
