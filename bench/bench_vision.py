@@ -4,8 +4,9 @@ Every sequence in the development set (`--sequences`, default
 `../shared/data/sequences` beside the repository: real OTB frames with a
 ground-truth box per frame) and the rendered sequences (bench/sequences.py)
 are tracked by each tracker, initialised once on the first frame's box; the
-trackers are stepped in turn on each frame (`run_interleaved`), so a burst
-of load from other jobs weighs on all of them alike. Printed per sequence: success (the share of frames after the first whose
+trackers are stepped in turn on each frame (`run_interleaved`; `--block N`:
+N frames a turn), so a burst of load from other jobs weighs on all of them
+alike. Printed per sequence: success (the share of frames after the first whose
 box has IoU >= 0.5 with the truth; on rendered frames only frames where the
 ball is wholly in view and unoccluded count), median ms per frame (CPU
 time of the update, `time.thread_time`, so other jobs on the machine weigh
