@@ -4,8 +4,8 @@ Every sequence in the development set (`--sequences`, default
 `../shared/data/sequences` beside the repository: real OTB frames with a
 ground-truth box per frame) and the rendered sequences (bench/sequences.py)
 are tracked by each tracker, initialised once on the first frame's box; the
-trackers are stepped in turn on each frame (`run_interleaved`; `--block N`:
-N frames a turn), so a burst of load from other jobs weighs on all of them
+trackers are stepped in turn, ten frames a turn (`run_interleaved`;
+`--block N`: N frames a turn), so a burst of load from other jobs weighs on all of them
 alike. Printed per sequence: success (the share of frames after the first whose
 box has IoU >= 0.5 with the truth; on rendered frames only frames where the
 ball is wholly in view and unoccluded count), median ms per frame (CPU
@@ -33,7 +33,7 @@ itself there:
     .venv/bin/python bench/bench_vision.py --quick     # 40 frames a sequence
     .venv/bin/python bench/bench_vision.py --micro     # also the synthetic speed/memory tables
     .venv/bin/python bench/bench_vision.py --wrong     # also every wrong real frame (centre error, sizes)
-    .venv/bin/python bench/bench_vision.py --block 10  # each tracker 10 frames in its turn (default 1)
+    .venv/bin/python bench/bench_vision.py --block 1   # frame by frame (default 10 frames a turn)
 
 One OpenCV thread (cv2.setNumThreads(1)), as on a small robot computer.
 Nothing here is a timed assertion; the numbers go into
@@ -629,8 +629,11 @@ def main(argv: list[str] | None = None) -> int:
                     "error, confidence, sizes")
     ap.add_argument("--occluder-at", type=float, default=0.5, metavar="SHARE", help="the pasted occluder "
                     "starts this share of the way through each real sequence (default 0.5, the middle frame)")
-    ap.add_argument("--block", type=int, default=1, metavar="N", help="frames each tracker steps in its turn "
-                    "before the next tracker gets the same frames (default 1: frame by frame)")
+    # Default 10: a robot runs one tracker, so each tracker keeps its own data in the cache for most of its
+    # frames (frame by frame, each starts every frame on the caches the others just filled: a cold-cache figure
+    # that costs ours more than KCF); ten frames a turn still spread a burst of load over all three.
+    ap.add_argument("--block", type=int, default=10, metavar="N", help="frames each tracker steps in its turn "
+                    "before the next tracker gets the same frames (default 10; 1: frame by frame)")
     ap.add_argument("--here", action="store_true", help="never switch to bench/.venv (no KCF/CSRT without contrib)")
     args = ap.parse_args(argv)
     if not 0.0 < args.occluder_at < 1.0:
