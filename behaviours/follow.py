@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from transitions import Machine
 
 from behaviours.decoys import DecoyMemory
 from behaviours.follow_config import FollowConfig
 from behaviours.pid import Pid
+from behaviours.retrace import BodyTrail
 from behaviours.shaping import Shaper
 from behaviours.target_track import TargetTrack, TrackPoint
 from behaviours.types import Behaviour, Command
@@ -110,6 +111,9 @@ class FollowBehaviour(Behaviour):
         self._swept = 0.0  # rad the re-acquire sweep has turned
         self._looked_at: float | None = None  # when re-acquiring first faced where the target should be
         self._last_distance = math.inf  # m, the followed target's range when last seen
+        self._range_stop = False  # the present wait began on a range reading, not on contact
+        # where the body has just been: a base with no ranger behind backs up fast only along it
+        self.trail = BodyTrail(window=c.obstacle.retrace_time)
         self.drive_limits: DriveLimits | None = None
         self.chase_v = c.max_v
         self.set_drive_limits(drive_limits)
@@ -175,6 +179,7 @@ class FollowBehaviour(Behaviour):
     # ---- perception memory ----------------------------------------------
     def _observe(self, percept: Percept | None, state: BaseState) -> None:
         self._heading = state.pose.theta
+        self.trail.add(self._now, state.pose.x, state.pose.y)
         t = percept.followed if percept is not None else None
         # a target the tracker only predicts is not seen, but it says where to look (re-acquire, seed 000)
         self._predicted = t if t is not None and t.predicted else None
@@ -188,6 +193,13 @@ class FollowBehaviour(Behaviour):
                                        and self._mismatch(o, state) not in (None, "confidence"))
         if t is not None and self.state in ("search", "reacquire") and not self._matches(t, state):
             t = None  # not the target's model (or far from where it should be): clutter, a twin
+        if t is not None and t.distance is not None and not self.track.observe(
+                percept.timestamp, state.pose.x, state.pose.y, state.pose.theta, t.bearing, t.distance):
+            # a range the target could not have reached (a half-hidden or frame-cut target's): the bearing
+            # stands, the range is the track's, so nothing downstream (distance loop, range rate, prediction)
+            # drives at a person 0.5 m away as if 15 m off
+            p = self.track.predict(percept.timestamp, self.cfg.predict_time)
+            t = replace(t, distance=max(0.0, math.hypot(p.x - state.pose.x, p.y - state.pose.y)))
         self._target = t
         if t is not None:
             self._estimate_motion(percept.timestamp, t, state)
@@ -200,8 +212,6 @@ class FollowBehaviour(Behaviour):
             if self.state in ("centre", "follow") and t.label:
                 self._label = t.label
             if t.distance is not None:
-                self.track.observe(percept.timestamp, state.pose.x, state.pose.y, state.pose.theta, t.bearing,
-                                   t.distance)
                 # the smoothed track's range, not the last reading: a half-hidden target's range jumps
                 self._last_distance = math.hypot(self.track.x - state.pose.x, self.track.y - state.pose.y)
                 self._note_heading(state)
@@ -358,6 +368,9 @@ class FollowBehaviour(Behaviour):
         if self.state != "wait_on_obstacle":
             why = self._hazard(state, cmd.v)
             if why is not None:
+                # a range reading (nothing touched): turning in place stays clear of it (the rule is about
+                # the direction of travel), so the wait may turn to look for a target out of sight
+                self._range_stop = why.startswith("range")
                 self._fire("obstacle", why)
                 cmd = self._command(state, head)
         return self._finish(cmd, now)
@@ -478,17 +491,24 @@ class FollowBehaviour(Behaviour):
 
     def _reverse_cap(self, error: float, state: BaseState) -> float:
         """Backing-up speed limit: max_reverse for a target standing too close, rising to chase_reverse as a
-        target comes at the robot (a sharp-turning path folding back); braked by any range behind, and only
-        where a ranger covers the rear: a base that cannot see behind it backs up at max_reverse at most."""
+        target comes at the robot (a sharp-turning path folding back); braked by any range behind where a
+        ranger covers the rear. A base that cannot see behind it backs up faster than max_reverse only
+        along its own path of the last `obstacle.retrace_time` s (ground the body has just covered, seen
+        ahead on the way in), braked to stop before that path ends; elsewhere never faster than max_reverse."""
         c = self.cfg
         if self.chase_reverse <= c.max_reverse or self.target_range_rate >= -c.moving_speed:
             return c.max_reverse
-        if not self._sees_behind(state):
-            return c.max_reverse  # no ranger covers the rear: never back up blind faster than max_reverse
         share = min(1.0, max(0.0, -error / c.chase_ramp))
         cap = c.max_reverse + share * (self.chase_reverse - c.max_reverse)
         cap = max(cap, min(self.chase_reverse, -self.target_range_rate + c.distance_pid.kp * max(0.0, -error)))
-        return self._braked(cap, c.max_reverse, self._nearest_in_cone(state, math.pi))
+        if self._sees_behind(state):
+            return self._braked(cap, c.max_reverse, self._nearest_in_cone(state, math.pi))
+        if c.obstacle.retrace_time <= 0:
+            return c.max_reverse  # no ranger covers the rear and no retracing: never back up blind faster
+        decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
+        room = self.trail.room_behind(state.pose.x, state.pose.y, state.pose.theta,
+                                      limit=cap * cap / (2.0 * decel) + 0.1)
+        return self._brake_within(cap, c.max_reverse, room)
 
     def _sees_behind(self, state: BaseState) -> bool:
         """A ranger points into the rear cone (with or without an echo now): backing up is not blind."""
@@ -508,9 +528,13 @@ class FollowBehaviour(Behaviour):
         if nearest is None:
             return cap
         c = self.cfg
+        return self._brake_within(cap, floor, nearest - c.obstacle.stop_distance - c.obstacle.clear_margin)
+
+    def _brake_within(self, cap: float, floor: float, room: float) -> float:
+        """`cap`, lowered so the base can stop (at its own deceleration) within `room` m; never below `floor`."""
+        c = self.cfg
         decel = self.drive_limits.max_accel if self.drive_limits is not None else c.max_accel
-        room = max(0.0, nearest - c.obstacle.stop_distance - c.obstacle.clear_margin)
-        return min(cap, max(floor, math.sqrt(2.0 * decel * room)))
+        return min(cap, max(floor, math.sqrt(2.0 * decel * max(0.0, room))))
 
     def _speed_cap(self, error: float, state: BaseState) -> float:
         """Forward speed limit: the cruise speed (max_v) near the set distance or for a target that is not
@@ -622,6 +646,15 @@ class FollowBehaviour(Behaviour):
             if behind is not None:
                 log.info("back-off cut short at %.2f s: %s", self._now, behind)
             self._back_off_from = None
+        contact = state.bumped or state.cliff or state.wheel_dropped or any(state.stalled)
+        if (self._range_stop and not contact and self._target is None and self._now > self._entered
+                and self._now - self._last_seen > self.cfg.lost_after):
+            # stopped short of something ahead with the target out of sight: waiting facing it would wait
+            # for ever for a wall or a box to go; turning in place (no travel toward it) looks for the
+            # target, and once the front is clear the wait ends as ever
+            side = self._search_direction()
+            return Command(0.0, side * self.cfg.search.rate,
+                           reason=f"waiting: {self._reason}; turning {'left' if side > 0 else 'right'} to look")
         return Command(0.0, 0.0, reason=f"waiting: {self._reason}")
 
     def _finish(self, cmd: Command, now: float) -> Command:
@@ -630,7 +663,9 @@ class FollowBehaviour(Behaviour):
             if self.v_shaper.value > 0 or cmd.v >= 0:
                 self.v_shaper.reset_to(0.0, now)
             v = self.v_shaper(cmd.v, now) if cmd.v < 0 else 0.0
-            w = self.w_shaper.reset_to(0.0, now)
+            # turning stops at once too; only a later tick's turn in place to look (never the stop's own
+            # tick) ramps up again
+            w = self.w_shaper(cmd.w, now) if cmd.w != 0.0 and now > self._entered else self.w_shaper.reset_to(0.0, now)
         else:
             v = self.v_shaper(cmd.v, now)
             w = self.w_shaper(cmd.w, now)

@@ -34,6 +34,10 @@ class ObstacleConfig:
     clear_margin: float = spec(0.1, ge=0.0, le=2.0, unit="m", doc="hysteresis: clear means beyond stop_distance + this")
     back_off: float = spec(0.0, ge=0.0, le=1.0, unit="m", doc="after a bump, back off this far (0: do not)")
     back_off_speed: float = spec(0.08, gt=0.0, le=0.5, unit="m/s", doc="speed of the back-off")
+    retrace_time: float = spec(10.0, ge=0.0, le=60.0, unit="s",
+                               doc="a base with no ranger behind backs off a target coming at it faster than "
+                                   "max_reverse (up to chase_reverse) only along its own path of the last this "
+                                   "many s, braking to stop before that path ends (0: never faster than max_reverse)")
 
 
 @dataclass
