@@ -55,7 +55,9 @@ behaviour:
   distance: 1.2
   max_v: 0.5
   chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; only with a ranger covering the rear (else max_reverse)
-  search: {mode: circle, circle_speed: 0.15, circle_radius: 0.4}   # seed 002: a circular search path
+  # seed 002: a circular search path; turning 1.0 rad/s on it (0.2 m/s on a 0.2 m circle), as 0.375 rad/s
+  # (0.15 m/s, 0.4 m) never caught up with a person walking round the robot at 0.6 m/s 1.2 m off
+  search: {mode: circle, circle_speed: 0.2, circle_radius: 0.2}
   obstacle: {stop_distance: 0.4}
   speech:                   # seed 002's voice prompts, through espeak-ng where installed
     search: "Where are you?"
