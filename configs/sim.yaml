@@ -47,7 +47,6 @@ behaviour:
   distance: 1.0
   max_v: 0.3
   chase_reverse: 0.5         # back off a target that comes at the robot (a path folding back) up to 0.5 m/s
-  search: {mode: rotate, rate: 1.2}   # seed 001's 0.62 rad/s is outrun by a ball circling the robot at 0.6 m/s a metre off
 loop:
   rate: 20
 sim:

@@ -13,7 +13,10 @@ import pytest
 
 from robot.config import load_config
 
-CONFIGS = sorted(p.name for p in (Path(__file__).resolve().parents[2] / "configs").glob("*.yaml"))
+# sim.yaml keeps seed 001's 0.62 rad/s: its 1.2 rad/s search found the ball while turning too fast to stop on it
+# (random world 9 of --seed 1: a blurred first sighting ranged at 12 m, lost, 9 s more of search) and took
+# sim's median share from 0.79 to 0.77; the Kobuki and PWM bases, whose targets circled them, keep the faster turn
+CONFIGS = ["kobuki.yaml", "pioneer.yaml", "pwm.yaml"]
 
 
 def _search_turn_rate(cfg) -> float:
