@@ -70,6 +70,10 @@ class KalmanConfig:
     process_noise: float = spec(400.0, gt=0.0, doc="acceleration noise density", unit="px/s^2")
     measurement_noise: float = spec(1.5, gt=0.0, doc="centroid measurement noise (1 sigma)", unit="px")
     gate: float = spec(13.8, gt=0.0, doc="Mahalanobis squared-distance gate (chi-square, 2 dof; 13.8 = 99.9 %)")
+    size_noise: float = spec(0.06, ge=0.0, le=1.0, doc="centroid uncertainty the gate adds per pixel of the "
+                             "target's size (the square root of its area): a near target's centroid moves more "
+                             "between frames (shading, blur, a turn's shift measured roughly) than a far one's",
+                             unit="px/px")
 
     def __post_init__(self) -> None:
         check_bounds(self)

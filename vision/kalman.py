@@ -125,13 +125,26 @@ class KalmanTrack(Track):
         return (det.centroid[0] - self.x[0], det.centroid[1] - self.x[1],
                 P[0, 0] + r, P[0, 1], P[1, 1] + r)
 
-    def mahalanobis2(self, det: Detection) -> float:
+    def _gated_innovation(self, det: Detection) -> tuple[float, float, float, float, float]:
+        """The innovation with the size term added to its covariance: what the gate and the cost judge.
+
+        The filter's own noise is in pixels whatever the target's size, so
+        its gate is about 10 px wide for a 5 px ball and a 90 px one alike;
+        the near ball's centroid moves 10-15 px in a frame from its shading,
+        blur or a turn's roughly measured shift, and would be gated out while
+        plainly seen. The update still uses the filter's own noise.
+        """
         zx, zy, a, b, d = self._innovation(det)
+        extra = (self.cfg.size_noise * math.sqrt(max(self.area, 0.0))) ** 2
+        return zx, zy, a + extra, b, d + extra
+
+    def mahalanobis2(self, det: Detection) -> float:
+        zx, zy, a, b, d = self._gated_innovation(det)
         det_s = a * d - b * b
         return float((d * zx * zx - 2.0 * b * zx * zy + a * zy * zy) / det_s)
 
     def cost(self, det: Detection) -> float:
-        zx, zy, a, b, d = self._innovation(det)
+        zx, zy, a, b, d = self._gated_innovation(det)
         det_s = a * d - b * b
         d2 = (d * zx * zx - 2.0 * b * zx * zy + a * zy * zy) / det_s
         if d2 > self.cfg.gate:

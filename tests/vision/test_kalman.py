@@ -120,3 +120,29 @@ def test_parting_twins_each_go_back_to_the_blob_of_their_own_size():
     near_big, near_small = det(103, 100, area=1000.0), det(97, 100, area=300.0)
     pairs = dict(assign(cost_matrix([small, big], [near_big, near_small])))
     assert pairs == {0: 1, 1: 0}
+
+
+def _steady(r: int, frames: int = 20) -> KalmanTrack:
+    tr = KalmanTrack(1, det(160.0, 120.0, r=r), 0.0, 320, 240, WindowConfig(), KalmanConfig())
+    for i in range(1, frames):
+        tr.predict(i / 20)
+        tr.update(det(160.0, 120.0, r=r), i / 20)
+    tr.predict(frames / 20)
+    return tr
+
+
+def test_gate_widens_with_the_targets_size():
+    # A ball 90 px across whose centroid moves 14 px (a sixth of its size) in one frame is the same ball
+    # (sim world 20 of --seed 1: gated out while plainly seen, the follower lost it at 0.6 m); the same
+    # step is still too far for a 10 px ball, and a step of a whole 90 px ball's size is gated out too.
+    big, small = _steady(45), _steady(5)
+    assert math.isfinite(big.cost(det(174.0, 120.0, r=45)))
+    assert small.cost(det(174.0, 120.0, r=5)) == math.inf
+    assert big.cost(det(250.0, 120.0, r=45)) == math.inf
+    # the size term is the config's: off, the big ball is gated like the small one
+    off = KalmanTrack(1, det(160.0, 120.0, r=45), 0.0, 320, 240, WindowConfig(), KalmanConfig(size_noise=0.0))
+    for i in range(1, 20):
+        off.predict(i / 20)
+        off.update(det(160.0, 120.0, r=45), i / 20)
+    off.predict(1.0)
+    assert off.cost(det(174.0, 120.0, r=45)) == math.inf
