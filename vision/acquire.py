@@ -36,13 +36,22 @@ class Detector(Protocol):
     def detect(self, image_bgr: np.ndarray, window: Rect | None = None) -> list[Detection]: ...
 
 
-def shape_ok(shape: str, det: Detection) -> bool:
-    """Seed 000's shape part of a target definition, on the box aspect and fill."""
+def shape_ok(shape: str, det: Detection, cut_rows: bool = False, cut_cols: bool = False) -> bool:
+    """Seed 000's shape part of a target definition, on the box aspect and fill.
+
+    `cut_rows`: the blob touches the frame's top or bottom edge, so its box
+    may be shorter than the object (a near ball half under the view);
+    `cut_cols`: the left or right edge, so it may be narrower. The aspect is
+    then only held to the side a cut cannot explain: a ball cut by the
+    bottom edge is as wide as it is tall or wider, never much taller.
+    """
     if shape in ("any", "circle"):  # circle: judged by the circle detector on the mask
         return True
     aspect, fill = det.aspect, det.fill
     if shape in ("round", "square"):
-        if not 0.6 <= aspect <= 1.0 / 0.6:
+        low = 0.0 if cut_cols else 0.6
+        high = math.inf if cut_rows else 1.0 / 0.6
+        if not low <= aspect <= high:
             return False
         # A disc fills pi/4 (0.785) of its box, a square all of it.
         return 0.55 <= fill <= 0.92 if shape == "round" else fill > 0.85
@@ -129,6 +138,7 @@ class TargetDetector:
         if win.empty:
             return []
         full = window is None
+        frame_h, frame_w = image_bgr.shape[:2]
         f, shape = self._filter, self.target.shape
         least = f.min_area if min_area is None else min_area
         out: list[Detection] = []
@@ -154,7 +164,8 @@ class TargetDetector:
             if split:  # before the size and shape tests, which two merged targets fail
                 found = split_oversized(mask, found, split, origin=(win.x, win.y))
             for d in found:
-                if not check_shape or (self._size_ok(d, least) and d.fill >= f.min_fill and shape_ok(shape, d)):
+                if not check_shape or (self._size_ok(d, least) and d.fill >= f.min_fill
+                                       and shape_ok(shape, d, *_frame_cut(d.box, frame_w, frame_h))):
                     out.append(d)
         out.sort(key=lambda d: -d.area)
         return out
@@ -162,6 +173,11 @@ class TargetDetector:
     def _size_ok(self, d: Detection, least: float) -> bool:
         f = self._filter
         return d.area >= least and not (f.max_area and d.area > f.max_area)
+
+
+def _frame_cut(box: Rect, width: int, height: int) -> tuple[bool, bool]:
+    """(touches the top or bottom edge, touches the left or right edge) of a `width` x `height` frame."""
+    return box.y <= 0 or box.y + box.h >= height, box.x <= 0 or box.x + box.w >= width
 
 
 # Least tolerance per channel when learning from a box: a ball is shaded (darker rim, highlight),

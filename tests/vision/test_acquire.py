@@ -80,3 +80,37 @@ def test_a_loosely_drawn_box_still_learns_the_target_not_the_background():
     found = TargetDetector(TargetConfig(colours=[cls])).detect(img)
     assert len(found) == 1
     assert found[0].area == pytest.approx(math.pi * r * r, rel=0.1)
+
+
+def _red_ball_class():
+    from vision.colour import ColourClassConfig
+    # configs/sim.yaml's ball class
+    return ColourClassConfig(name="ball", space="hsv", centre=[0.0, 210.0, 150.0], lower=[5.0, 70.0, 120.0],
+                             upper=[5.0, 45.0, 105.0])
+
+
+@pytest.mark.parametrize("centre, cut", [((160, 250), "bottom"), ((160, -10), "top"), ((-15, 120), "left"),
+                                         ((335, 120), "right"), ((-10, 250), "corner")])
+def test_a_round_target_cut_by_the_frame_edge_is_still_round(centre, cut):
+    # A near ball half under the bottom of the view (sim world 20 of --seed 1, at 0.4 m) failed the aspect
+    # test and was lost while most of it was in sight.
+    import cv2
+    import numpy as np
+
+    img = np.full((240, 320, 3), 120, np.uint8)
+    cv2.circle(img, centre, 45, (30, 30, 200), -1)
+    found = TargetDetector(TargetConfig(colours=[_red_ball_class()], shape="round")).detect(img)
+    assert len(found) == 1, cut
+
+
+def test_a_cut_shape_is_held_to_the_side_the_cut_cannot_explain():
+    import cv2
+    import numpy as np
+
+    det = TargetDetector(TargetConfig(colours=[_red_ball_class()], shape="round"))
+    img = np.full((240, 320, 3), 120, np.uint8)
+    cv2.ellipse(img, (160, 240), (15, 60), 0, 0, 360, (30, 30, 200), -1)  # tall, on the bottom edge
+    assert det.detect(img) == []
+    img = np.full((240, 320, 3), 120, np.uint8)
+    cv2.ellipse(img, (160, 120), (60, 20), 0, 0, 360, (30, 30, 200), -1)  # wide, uncut
+    assert det.detect(img) == []
