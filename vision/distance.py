@@ -229,6 +229,29 @@ def apparent_size(det: Detection, measure: str) -> float:
     return float(max(det.box.w, det.box.h))
 
 
+def cut_disc_diameter(box: Rect, width: int, height: int) -> float | None:
+    """A round target's diameter (px) from a box the frame's edge cuts on one side; None when it is not cut.
+
+    Cut by the top or bottom edge, the box's width is a chord and its height
+    the segment's height h: with more than half the disc in view (h >= w/2)
+    the width is the diameter; with less, the circle through the chord's
+    ends and the segment's top has diameter (w^2/4 + h^2) / h. The larger
+    side (`measure: diameter`) would read such a ball too small, so too far,
+    and a follower would drive on toward a ball that is under its camera.
+    A box cut on two sides (a corner) or on neither gives None.
+    """
+    rows = box.y <= 0 or box.y + box.h >= height
+    cols = box.x <= 0 or box.x + box.w >= width
+    if rows == cols:
+        return None
+    chord, cap = (box.w, box.h) if rows else (box.h, box.w)
+    if cap <= 0 or chord <= 0:
+        return None
+    if 2 * cap >= chord:
+        return float(max(chord, cap))
+    return (chord * chord / 4.0 + cap * cap) / cap
+
+
 class DistanceEstimator:
     """Applies one distance config to detections; `estimate` returns metres or None when the model cannot say."""
 

@@ -51,7 +51,7 @@ from core.types import Intrinsics
 from vision.acquire import Detector, TargetDetector, learn_target_colour
 from vision.attention import Attention
 from vision.config import PerceptionConfig
-from vision.distance import DistanceEstimator, SizeDistanceConfig, apparent_size
+from vision.distance import DistanceEstimator, SizeDistanceConfig, apparent_size, cut_disc_diameter
 from vision.geometry import bearing_elevation
 from vision.kalman import KalmanTrack, assign, cost_matrix
 from vision.mosse import MosseTrack
@@ -524,9 +524,12 @@ class Pipeline:
         if not isinstance(dc, SizeDistanceConfig):
             return self._distance_model.estimate(det, self.camera, depth)
         size_px = apparent_size(det, dc.measure)
+        cam = self.camera
+        if dc.measure in ("area", "diameter"):
+            cut = cut_disc_diameter(det.box, cam.width, cam.height)
+            size_px = cut if cut is not None else size_px
         if size_px <= 0:
             return None
-        cam = self.camera
         if dc.measure in ("area", "diameter"):
             # Off the optical axis by angle theta a sphere's image stretches by 1/cos^2 radially and
             # 1/cos tangentially (area by 1/cos^3): undo that before the on-axis model.

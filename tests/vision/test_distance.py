@@ -160,3 +160,56 @@ def test_depth_offset_ranges_the_centre_of_a_ball() -> None:
     cam = type("Cam", (), {"width": 160, "height": 120, "fx": 140.0, "fy": 140.0, "cx": 79.5, "cy": 59.5})()
     assert DistanceEstimator(DepthDistanceConfig()).estimate(det, cam, depth) == pytest.approx(1.4)
     assert DistanceEstimator(DepthDistanceConfig(offset=0.1)).estimate(det, cam, depth) == pytest.approx(1.5)
+
+
+@given(st.floats(5.0, 80.0), st.floats(0.05, 0.95), st.sampled_from(["bottom", "top", "left", "right"]))
+def test_a_disc_cut_by_one_frame_edge_gives_its_whole_diameter(r, shown, edge):
+    # The geometric box of a disc of radius r with `shown` of its diameter in a 320 x 240 frame, cut by `edge`.
+    from vision.distance import cut_disc_diameter
+    from vision.types import Rect
+
+    W, H = 320, 240
+    h = 2 * r * shown  # the segment's height
+    chord = 2 * math.sqrt(max(0.0, r * r - (r - h) ** 2)) if h < r else 2 * r
+    a, b = int(round(chord)), max(1, int(round(h)))
+    box = {"bottom": Rect(100, H - b, a, b), "top": Rect(100, 0, a, b),
+           "left": Rect(0, 10, b, a), "right": Rect(W - b, 10, b, a)}[edge]
+    if a < 4 or b < 3:
+        return
+    got = cut_disc_diameter(box, W, H)
+    # rounding the box to whole pixels: one pixel on the chord and the segment's height
+    assert got == pytest.approx(2 * r, abs=1.5 + 2 * r / b)
+
+
+def test_an_uncut_or_corner_box_is_not_a_cut_disc():
+    from vision.distance import cut_disc_diameter
+    from vision.types import Rect
+
+    assert cut_disc_diameter(Rect(100, 100, 40, 40), 320, 240) is None
+    assert cut_disc_diameter(Rect(0, 220, 30, 20), 320, 240) is None
+
+
+def test_the_pipeline_ranges_a_ball_half_under_the_view_by_its_whole_size():
+    # sim world 20 of --seed 1: a ball 0.36 m away, 9 px of it above the bottom edge, read 1.05 m away by its
+    # larger side, so the follower drove on toward it.
+    from core.types import Intrinsics
+    from tests.vision.test_acquire import _red_ball_class
+    from vision.config import PerceptionConfig, TargetConfig
+    from vision.pipeline import Pipeline
+
+    cam = Intrinsics.from_fov(320, 240, math.radians(60))
+    cfg = PerceptionConfig(target=TargetConfig(colours=[_red_ball_class()], shape="round", min_area=12),
+                           distance=SizeDistanceConfig(size_m=0.2, measure="diameter"))
+    r_px = 60
+    truth = math.sqrt((cam.fx * 0.1 / r_px) ** 2 + 0.1 ** 2)  # the sphere model's range for that image radius
+    ranges = []
+    for cy in (200, 230, 260, 280):  # the ball slides down out of the view
+        img = np.full((240, 320, 3), 120, np.uint8)
+        cv2.circle(img, (160, cy), r_px, (30, 30, 200), -1)
+        pipe = Pipeline(cfg, cam)
+        for i in range(6):
+            p = pipe.process(img, i * 0.05)
+        assert p.followed is not None, cy
+        ranges.append(p.followed.distance)
+    # (the off-axis correction, taken at the cut blob's centroid, reads it up to 17 % far; by its larger side 60 % far)
+    assert all(abs(d - truth) < 0.2 * truth for d in ranges), (truth, ranges)
