@@ -100,6 +100,7 @@ class Pipeline:
         self.model: TargetModel | None = None
         self._model_id: int | None = None
         self._model_step: ModelStep | None = None
+        self._model_cut = False
         self.colour_share: float | None = None  # share of the rest of the frame the new model's colours match
 
     # -- set-up --------------------------------------------------------------------------
@@ -134,6 +135,7 @@ class Pipeline:
         """
         self.model = TargetModel(self.cfg.model, image_bgr, box)
         self._model_id = tr.id
+        self._model_cut = self._cut(box)  # learnt on a part of the target the frame's edge cut
         self._model_step = None
         share = self.model.colour.frame_share(image_bgr, (box.x, box.y, box.w, box.h))
         self.colour_share = share
@@ -413,7 +415,8 @@ class Pipeline:
         assert self.model is not None
         own = tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames
         if own and tr.detection.area >= _WHOLE * self._reference_area(tr):
-            if self.model.lost:
+            if self.model.lost or (self._model_cut and not self._cut(tr.detection.box)):
+                # (learnt on the sliver the frame's edge showed: the whole target is in view now)
                 h, w = image_bgr.shape[:2]
                 self._attach_model(tr, image_bgr, tr.box.clip(w, h))
                 return
@@ -468,9 +471,17 @@ class Pipeline:
         if tr.hits < _MIN_HITS_TO_COAST:
             return False
         ref = self._reference_area(tr)
-        if d.area > _SWALLOWED * ref:
+        # A track last seen cut by the frame's edge saw only part of its target: the whole of it, coming
+        # into view, is much bigger and still the same target (sim world 4 of --seed 1: a ball met at the
+        # edge coasted 3 s beside itself). Merged with another track's target it is still a merge.
+        if d.area > _SWALLOWED * ref and not self._cut(tr.detection.box):
             return True
         return d.area > _MERGE_AREA * ref and any(o is not tr and _inside(o.centroid, d.box) for o in self.tracks)
+
+    def _cut(self, b: Rect) -> bool:
+        """The box touches the frame's edge: what it bounds may go on outside the view."""
+        cam = self.camera
+        return b.x <= 0 or b.y <= 0 or b.x + b.w >= cam.width or b.y + b.h >= cam.height
 
     def _note_size(self, tr: Track, d: Detection, t: float) -> None:
         old = self._peaks.get(tr.id)

@@ -266,3 +266,33 @@ def test_a_blob_cut_by_its_window_is_measured_whole_even_when_the_whole_fails_th
     assert p.detector.detect(img, None) == []  # the whole is not round
     (whole,) = p._detect_windows(img, [win])
     assert whole.box.x + whole.box.w == 201 and whole.area > 1.3 * stub.area
+
+
+def test_a_ball_met_at_the_frames_edge_is_taken_up_whole_as_it_comes_into_view():
+    # sim world 4 of `robot scenarios --seed 1`: the track was born on the sliver of a ball at the right
+    # edge; the whole ball, in view a moment later, was five times the sliver's area, read as a merge, and
+    # the track coasted beside it for 3 s.
+    import math as _m
+
+    import cv2 as _cv2
+
+    from core.types import Intrinsics
+    from tests.vision.test_acquire import _red_ball_class
+    from vision.config import PerceptionConfig, TargetConfig
+    from vision.distance import SizeDistanceConfig
+    from vision.pipeline import Pipeline
+
+    cam = Intrinsics.from_fov(320, 240, _m.radians(60))
+    cfg = PerceptionConfig(target=TargetConfig(colours=[_red_ball_class()], shape="round", min_area=12),
+                           distance=SizeDistanceConfig(size_m=0.2, measure="diameter"))
+    pipe = Pipeline(cfg, cam)
+    x = 330.0
+    for i in range(40):
+        img = np.full((240, 320, 3), 120, np.uint8)
+        if i >= 8:
+            x = max(250.0, x - 8.0)  # slides into view, then stays
+        _cv2.circle(img, (int(x), 120), 24, (30, 30, 200), -1)
+        p = pipe.process(img, i * 0.05)
+    f = p.followed
+    assert f is not None and not f.predicted
+    assert abs(f.centroid[0] - 250) < 3 and f.box.w > 40
