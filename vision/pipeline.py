@@ -553,7 +553,17 @@ class Pipeline:
             f = math.sqrt(cam.fx * cam.fy)
             return math.sqrt((2.0 * f * r / size_px) ** 2 + r * r)
         f = cam.fy if dc.measure == "height" else cam.fx
-        return f * dc.size_m / size_px
+        rng = f * dc.size_m / size_px
+        b = det.box
+        cut = (b.y <= 0 or b.y + b.h >= cam.height) if dc.measure == "height" else \
+            (b.x <= 0 or b.x + b.w >= cam.width)
+        last = self._ranges.get(tr.id)
+        if cut and last is not None:
+            # The frame's edge cuts the measured side: the target is at least that wide, so no farther than
+            # this range, and no farther than it last was either (pwm world 2: a shirt leaving by the side
+            # read 3-14 m at 0.6 m, and the follower drove at it).
+            return min(rng, last)
+        return rng
 
 
 def _coast(tr: Track, host: Detection, t: float) -> None:

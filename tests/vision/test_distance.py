@@ -213,3 +213,29 @@ def test_the_pipeline_ranges_a_ball_half_under_the_view_by_its_whole_size():
         ranges.append(p.followed.distance)
     # (the off-axis correction, taken at the cut blob's centroid, reads it up to 17 % far; by its larger side 60 % far)
     assert all(abs(d - truth) < 0.2 * truth for d in ranges), (truth, ranges)
+
+
+def test_a_target_ranged_by_its_width_keeps_its_range_as_the_frame_edge_cuts_it():
+    # pwm world 2 of --seed 1: a shirt leaving the view by the side read 3-14 m away at 0.6 m.
+    from core.types import Intrinsics
+    from vision.colour import ColourClassConfig
+    from vision.config import PerceptionConfig, TargetConfig
+    from vision.pipeline import Pipeline
+
+    shirt = ColourClassConfig(name="shirt", space="hsv", centre=[115.0, 210.0, 150.0], lower=[5.0, 70.0, 120.0],
+                              upper=[5.0, 45.0, 105.0])  # configs/pwm.yaml's
+    cam = Intrinsics.from_fov(320, 240, math.radians(50))
+    cfg = PerceptionConfig(target=TargetConfig(colours=[shirt], min_area=150),
+                           distance=SizeDistanceConfig(size_m=0.45, measure="width"))
+    pipe = Pipeline(cfg, cam)
+    w_px = 200
+    truth = cam.fx * 0.45 / w_px
+    ranges = []
+    for i, x0 in enumerate([60] * 10 + list(range(66, 250, 6))):  # then slides out by the right edge
+        img = np.full((240, 320, 3), 120, np.uint8)
+        cv2.rectangle(img, (x0, 40), (x0 + w_px - 1, 200), (200, 60, 30), -1)
+        p = pipe.process(img, i * 0.05)
+        if p.followed is not None and not p.followed.predicted:
+            ranges.append(p.followed.distance)
+    assert len(ranges) >= 25
+    assert all(d <= truth * 1.05 for d in ranges), (truth, [round(d, 2) for d in ranges])
