@@ -43,7 +43,7 @@ behaviour:
   type: follow
   distance: 1.0
   max_v: 0.35                # seed 001 used 0.2 m/s; the default world's ball moves at 0.3
-  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; only with a ranger covering the rear (else max_reverse)
+  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; no rear ranger, so only along the body's own path of the last obstacle.retrace_time s (else max_reverse)
   # seed 001 searched by rotating at 0.62 rad/s; a ball rolling round the robot at the base's 0.7 m/s a metre
   # off moves 0.7 rad/s round it, which that turn never catches up with (random world 2 of --seed 1: 15 s
   # turning after it): the search turns at the body's max_w instead, 1.5 times faster than such a target

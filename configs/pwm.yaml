@@ -54,7 +54,7 @@ behaviour:
   type: follow
   distance: 1.2
   max_v: 0.5
-  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; only with a ranger covering the rear (else max_reverse)
+  chase_reverse: 0.5         # back off a target coming at the robot up to 0.5 m/s; no rear ranger, so only along the body's own path of the last obstacle.retrace_time s (else max_reverse)
   # seed 002: a circular search path; turning 1.0 rad/s on it (0.2 m/s on a 0.2 m circle), as 0.375 rad/s
   # (0.15 m/s, 0.4 m) never caught up with a person walking round the robot at 0.6 m/s 1.2 m off
   search: {mode: circle, circle_speed: 0.2, circle_radius: 0.2}
