@@ -19,7 +19,7 @@ import numpy as np
 
 from vision.blobs import BlobFilterConfig, ColourBlobDetector
 from vision.circles import find_circles
-from vision.colour import HUE_PERIOD, ColourClassConfig, pixels_in_space
+from vision.colour import HUE_PERIOD, ColourClassConfig, ColourSegmenter, pixels_in_space
 from vision.colour_learn import learn_colour_class
 from vision.config import TargetConfig
 from vision.filters import FilterConfig
@@ -85,6 +85,11 @@ class TargetDetector:
         # One target's area (px^2), set by the pipeline from its tracks when target.split_merged is on:
         # a blob of about twice it is cut in two (vision.split). None: nothing is split.
         self.split_area: float | None = None
+
+    def set_colours(self, classes: Sequence[ColourClassConfig]) -> None:
+        """Segment with `classes` from now on (same names; e.g. a hue window moved by vision.hue_follow)."""
+        if self._blobs is not None:
+            self._blobs.segmenter = ColourSegmenter(classes)
 
     def _label_buffer(self, shape: tuple[int, int]) -> np.ndarray | None:
         # Kept only for the whole frame: a window's label image is small and its size changes.

@@ -23,6 +23,7 @@ from vision.circles import CircleConfig
 from vision.colour import ColourClassConfig
 from vision.distance import DistanceConfig, SizeDistanceConfig
 from vision.filters import FilterConfig
+from vision.hue_follow import HueFollowConfig
 from vision.motion import MotionConfig
 
 
@@ -43,6 +44,8 @@ class TargetConfig:
     split_merged: bool = spec(False, doc="split a blob of about two tracked targets' area across its principal "
                               "axis into two (seed 003's merged 'superblob')")
     circle: CircleConfig = spec(default_factory=CircleConfig, doc="shape: circle: which round blobs are circles")
+    hue_follow: HueFollowConfig = spec(default_factory=HueFollowConfig, doc="an hsv class's hue window follows "
+                                       "the followed target's measured hue within a bound (auto white balance)")
 
     def __post_init__(self) -> None:
         check_bounds(self)

@@ -53,6 +53,7 @@ from vision.attention import Attention
 from vision.config import PerceptionConfig
 from vision.distance import DistanceEstimator, SizeDistanceConfig, apparent_size, cut_disc_diameter
 from vision.geometry import bearing_elevation
+from vision.hue_follow import HueFollower
 from vision.kalman import KalmanTrack, assign, cost_matrix
 from vision.mosse import MosseTrack
 from vision.motion import EgoEstimate, EgoMotion, MotionDetector, MotionResult, is_moving
@@ -69,6 +70,7 @@ _MERGE_AREA = 1.15  # a blob this much bigger than a track's own area, holding a
 _SWALLOWED = 1.6
 _MIN_HITS_TO_COAST = 3  # a track born on a fragment takes up the whole blob instead of coasting
 _PEAK_MEMORY = 1.0  # s over which a track's peak area is forgotten while it is seen
+_HUE_HITS = 10  # frames a followed track must have been seen before its hue is trusted to move the colour class
 _WHOLE = 0.7  # a lost target's blob this share of its remembered area is the whole target again
 _GROW_ROUNDS = 3  # re-measurements of a blob cut by its window (each grows the window about 3x)
 
@@ -82,6 +84,9 @@ class Pipeline:
         self.detector: Detector = detector or TargetDetector(config.target, config.filters,
                                                               coarse=config.acquire_coarse)
         self._distance_model = DistanceEstimator(config.distance)
+        # the colour classes' hue windows following the followed target (auto white balance; vision.hue_follow)
+        self._hue = HueFollower(config.target.colours, config.target.hue_follow) \
+            if isinstance(self.detector, TargetDetector) and config.target.colours else None
         self.attention = Attention(config.attention, config.target)
         self.tracks: list[Track] = []
         self._next_id = 1
@@ -162,6 +167,10 @@ class Pipeline:
         self.attention.followed = None
         self.attention.last_position = None
         self._drop_model()
+        if self._hue is not None and self._hue.enabled:
+            self._hue = HueFollower(self.cfg.target.colours, self.cfg.target.hue_follow)
+            assert isinstance(self.detector, TargetDetector)
+            self.detector.set_colours(self._hue.classes())
         if self._ego is not None:
             self._ego.reset()
         if self._motion is not None:
@@ -270,6 +279,8 @@ class Pipeline:
             if tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames:
                 h, w = image_bgr.shape[:2]
                 self._attach_model(tr, image_bgr, tr.box.clip(w, h))
+        if self._hue is not None and self._hue.enabled and not skip:
+            self._follow_hue(image_bgr, followed, bridge, t)
         t4 = time.perf_counter()
         times["attend"] = t4 - t3
         # 5. estimates
@@ -284,6 +295,23 @@ class Pipeline:
         self._frame += 1
         return Percept(timestamp=t, frame_seq=seq, targets=targets, followed_id=followed,
                        ego_motion=ego, search_window=window, stage_times=times)
+
+    def _follow_hue(self, image_bgr: np.ndarray, followed: int | None, step: ModelStep | None, t: float) -> None:
+        """Move the hsv classes' hue toward the followed target's own blob while it is surely the target.
+
+        Surely: seen on its own blob this frame (not coasted, not hidden in a
+        merge), established (`_HUE_HITS`) and, with an appearance model, the
+        model confident; otherwise the hue settles back (vision.hue_follow).
+        """
+        assert self._hue is not None
+        tr = next((x for x in self.tracks if x.id == followed), None) if followed is not None else None
+        box = None
+        if tr is not None and tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames \
+                and tr.hits >= _HUE_HITS and (step is None or (not step.lost and step.confidence >= self.cfg.model.relock)):
+            box = tr.detection.box
+        if self._hue.update(image_bgr, box):
+            assert isinstance(self.detector, TargetDetector)
+            self.detector.set_colours(self._hue.classes())
 
     def _coast_ego(self, dets: list[Detection], t: float, image_bgr: np.ndarray, exclude: Track | None = None) -> None:
         """Seed 000: an ego-motion frame does not update the trackers; they coast on their
