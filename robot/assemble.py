@@ -216,7 +216,8 @@ def build_perception(cfg: RobotConfig, intrinsics: Intrinsics) -> Any:
     p = cfg.perception
     if p.type == "tracking":
         from vision.pipeline import Pipeline
-        return Pipeline(p, intrinsics)
+        m = cfg.camera_mount  # for perception.target.height: where the lens is above the floor
+        return Pipeline(p, intrinsics, lens_height=m.height, mount_tilt=math.radians(m.tilt_deg))
     raise ConfigError(f"perception.type: {p.type!r} has no builder")
 
 

@@ -36,6 +36,8 @@ class Attention:
         # where the moving target was not): never chosen while another trusted candidate exists, and never
         # followed on alone, so the target seen beside one is followed, not the twin
         self.declined: frozenset[int] = frozenset()
+        # tracks whose blob lies at a height the target cannot be at (vision.height_check): never chosen
+        self.implausible: frozenset[int] = frozenset()
 
     def trusted(self, track: Track, t: float) -> bool:
         """Past the persistence interval, and moving (or still) as the target definition asks."""
@@ -66,7 +68,8 @@ class Attention:
 
     def choose(self, tracks: Sequence[Track], t: float) -> int | None:
         """The id of the track to follow, or None when no trusted candidate exists."""
-        eligible = [tr for tr in tracks if self.trusted(tr, t) and tr.id not in self.declined]
+        eligible = [tr for tr in tracks if self.trusted(tr, t) and tr.id not in self.declined
+                    and tr.id not in self.implausible]
         if not eligible:
             if self.followed is not None:
                 log.debug("attention: no trusted candidate, followed %s dropped", self.followed)

@@ -15,6 +15,7 @@ pastes straight under `perception.target.colours`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -44,6 +45,12 @@ class TargetConfig:
     split_merged: bool = spec(False, doc="split a blob of about two tracked targets' area across its principal "
                               "axis into two (seed 003's merged 'superblob')")
     circle: CircleConfig = spec(default_factory=CircleConfig, doc="shape: circle: which round blobs are circles")
+    height: list[float] = spec(default_factory=list, doc="[lowest, highest] height above the floor the target's "
+                               "colour spans (a shirt: about 0.47-0.82 of the wearer's stature); with the robot "
+                               "config's camera_mount, a candidate whose blob lies wholly below or above it at its "
+                               "measured range is not followed; empty: not checked", unit="m")
+    height_margin: float = spec(0.2, ge=0.0, le=2.0, doc="allowance on `height` for the range's and the blob's "
+                                "error", unit="m")
     hue_follow: HueFollowConfig = spec(default_factory=HueFollowConfig, doc="an hsv class's hue window follows "
                                        "the followed target's measured hue within a bound (auto white balance)")
 
@@ -51,6 +58,10 @@ class TargetConfig:
         check_bounds(self)
         if self.min_area > self.max_area:
             raise ValueError(f"min_area {self.min_area} is above max_area {self.max_area}")
+        if self.height and (len(self.height) != 2 or not all(math.isfinite(v) and v >= 0 for v in self.height)
+                            or self.height[0] >= self.height[1]):
+            raise ValueError(f"height {self.height}: expected [lowest, highest] in metres above the floor, "
+                             "lowest below highest, both >= 0 (or [] for no check)")
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,7 @@ from vision.attention import Attention
 from vision.config import PerceptionConfig
 from vision.distance import DistanceEstimator, SizeDistanceConfig, apparent_size, cut_disc_diameter
 from vision.geometry import bearing_elevation
+from vision.height_check import height_consistent
 from vision.hue_follow import HueFollower
 from vision.kalman import KalmanTrack, assign, cost_matrix
 from vision.mosse import MosseTrack
@@ -70,6 +71,7 @@ _MERGE_AREA = 1.15  # a blob this much bigger than a track's own area, holding a
 _SWALLOWED = 1.6
 _MIN_HITS_TO_COAST = 3  # a track born on a fragment takes up the whole blob instead of coasting
 _PEAK_MEMORY = 1.0  # s over which a track's peak area is forgotten while it is seen
+_HEIGHT_FRAMES = 3  # seen frames in a row that change a track's height verdict (vision.height_check)
 _HUE_HITS = 10  # frames a followed track must have been seen before its hue is trusted to move the colour class
 _WHOLE = 0.7  # a lost target's blob this share of its remembered area is the whole target again
 _GROW_ROUNDS = 3  # re-measurements of a blob cut by its window (each grows the window about 3x)
@@ -78,9 +80,15 @@ _GROW_ROUNDS = 3  # re-measurements of a blob cut by its window (each grows the 
 class Pipeline:
     """Frames to percepts for one camera. `camera` is the pinhole `core.types.Intrinsics`."""
 
-    def __init__(self, config: PerceptionConfig, camera: Intrinsics, detector: Detector | None = None) -> None:
+    def __init__(self, config: PerceptionConfig, camera: Intrinsics, detector: Detector | None = None,
+                 lens_height: float | None = None, mount_tilt: float = 0.0) -> None:
+        """`lens_height` (m above the floor) and `mount_tilt` (rad, up positive): the robot config's
+        camera_mount, for `perception.target.height` (None: heights are not judged)."""
         self.cfg = config
         self.camera = camera
+        self.lens_height = lens_height
+        self.mount_tilt = mount_tilt
+        self._height_votes: dict[int, int] = {}  # per track: +n consistent / -n inconsistent seen frames in a row
         self.detector: Detector = detector or TargetDetector(config.target, config.filters,
                                                               coarse=config.acquire_coarse)
         self._distance_model = DistanceEstimator(config.distance)
@@ -164,6 +172,8 @@ class Pipeline:
         self._ranges.clear()
         self._peaks.clear()
         self._ego_coasts.clear()
+        self._height_votes.clear()
+        self.attention.implausible = frozenset()
         self.attention.followed = None
         self.attention.last_position = None
         self._drop_model()
@@ -272,7 +282,10 @@ class Pipeline:
             self._peaks = {k: v for k, v in self._peaks.items() if k in alive}
         t3 = time.perf_counter()
         times["track"] = t3 - t2
-        # 4. attention; a newly followed target gets its own model
+        # 4. attention (not to a candidate at a height the target cannot be at); a newly followed target gets
+        # its own model
+        if self.lens_height is not None and self.cfg.target.height:
+            self._judge_heights(t, depth)
         followed = self.attention.choose(self.tracks, t)
         if self.cfg.model.enabled and followed is not None and followed != self._model_id:
             tr = next(tr for tr in self.tracks if tr.id == followed)
@@ -295,6 +308,36 @@ class Pipeline:
         self._frame += 1
         return Percept(timestamp=t, frame_seq=seq, targets=targets, followed_id=followed,
                        ego_motion=ego, search_window=window, stage_times=times)
+
+    def _judge_heights(self, t: float, depth: np.ndarray | None) -> None:
+        """Mark the tracks whose own blob lies wholly below or above the target's height span (vision.height_check).
+
+        Judged on the frames a track is seen on its own blob; `_HEIGHT_FRAMES`
+        in a row either way change the verdict, so one bad range neither
+        drops the followed target nor clears a floor box.
+        """
+        assert self.lens_height is not None
+        tgt = self.cfg.target
+        span = (tgt.height[0], tgt.height[1])
+        tilt = self.mount_tilt + (self._tilt or 0.0)
+        off = set(self.attention.implausible)
+        alive = set()
+        for tr in self.tracks:
+            alive.add(tr.id)
+            if not (tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames):
+                continue
+            ok = height_consistent(tr.detection.box, self._distance(tr, depth), self.camera, self.lens_height,
+                                   tilt, span, tgt.height_margin)
+            v = self._height_votes.get(tr.id, 0)
+            v = (max(v, 0) + 1) if ok else (min(v, 0) - 1)
+            self._height_votes[tr.id] = v
+            if v <= -_HEIGHT_FRAMES and tr.id not in off:
+                log.info("track %s: at a height the target cannot be at; not followed", tr.id)
+                off.add(tr.id)
+            elif v >= _HEIGHT_FRAMES:
+                off.discard(tr.id)
+        self._height_votes = {k: v for k, v in self._height_votes.items() if k in alive}
+        self.attention.implausible = frozenset(off & alive)
 
     def _follow_hue(self, image_bgr: np.ndarray, followed: int | None, step: ModelStep | None, t: float) -> None:
         """Move the hsv classes' hue toward the followed target's own blob while it is surely the target.
