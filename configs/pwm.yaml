@@ -45,6 +45,12 @@ perception:
         lower: [5.0, 70.0, 120.0]
         upper: [5.0, 45.0, 105.0]
     min_area: 150
+    # the webcam's auto white balance moves the shirt's hue when it fills the frame (115 -> 109 at
+    # 0.45 m in a drawn world): the class's hue follows the followed shirt by up to 8 (vision.hue_follow)
+    hue_follow: {max_drift: 8.0}
+    # the shirt of an adult 1.5-1.9 m tall (0.47-0.82 of stature): a blob of its hue lying wholly below
+    # (a box on the floor) or above this at its range, from camera_mount's height and tilt, is not followed
+    height: [0.7, 1.6]
   filters: {median: 3, gaussian: 3}     # seed 002: median then Gaussian filtering
   tracker: kalman
   # Ranged by the shirt's width: unlike the area (seed 002's Table I, `type: table`, fitted
