@@ -154,10 +154,13 @@ class ModelConfig:
     psr_fall: float = spec(1.0, gt=0.0, le=1.0, doc="share of its usual PSR (and colour score) at which the "
                            "target counts as fully seen (1: the confidence falls as soon as either drops below "
                            "its usual level, so it ranks frames instead of saturating)")
-    psr_drop: float = spec(0.3, gt=0.0, le=1.0, doc="a PSR that falls in one frame below this share of the "
-                           "previous frame's (capped at twice `psr_full`) scales the confidence down by the shortfall: "
-                           "an occluder arrives in one frame, blur and turns take several (real sequences: right "
-                           "frames fall to 0.40 at most, a pasted occluder's first frame to 0.16-0.45)")
+    psr_drop: float = spec(0.35, gt=0.0, le=1.0, doc="a PSR that falls in one frame below this share of the "
+                           "previous frame's (capped at twice `psr_full`; times the colour score's fall, capped at 1) "
+                           "says the target is hidden: lost at once. An occluder arrives in one frame, blur and turns "
+                           "take several (real sequences: right frames fall to 0.40 at most, a pasted occluder's "
+                           "first frame to 0.16-0.29)")
+    recover: float = spec(0.6, gt=0.0, le=1.0, doc="after a loss on such a fall, a re-detected candidate also needs "
+                          "this share of the usual PSR (the occluder itself, never learnt, scores 0.4-0.5)")
     confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
                                   "the confident frames")
     lost: float = spec(0.18, ge=0.0, le=1.0, doc="confidence below which the target is lost (one default for all "

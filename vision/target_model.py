@@ -36,8 +36,10 @@ windows around it and finally over the whole frame, a bounded number of
 windows per frame, and re-locks only on a candidate whose confidence
 reaches `relock` in two consecutive frames at about the same place, within
 reach of where the target was last seen (see `_within_reach`). A PSR that
-collapses in one frame (an occluder arriving) scales the confidence down
-(see `_fall`), so an occluder of the target's colours is not learnt.
+(with the colour score) collapses in one frame (an occluder arriving) is
+lost at once (see `_fall`), so an occluder of the target's colours is not
+learnt, and the re-lock after such a fall needs `recover` of the usual PSR,
+which the occluder does not reach.
 """
 
 from __future__ import annotations
@@ -65,6 +67,10 @@ _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 # has most likely locked on something else, and the merged position is the better teacher). On the six
 # development sequences the two peaks are 0.12 cells apart at the median, 0.4 at the 99th percentile.
 _OWN_PEAK_CELLS = 1.0
+# A candidate window's object box counts as still the occluder when this share of its pixels is within this
+# many grey levels (every channel) of the frame the PSR fell on (JPEG noise on a still real scene: a few levels)
+_STILL_LEVELS = 10
+_STILL_SHARE = 0.5
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
 _FINE_Y = np.ascontiguousarray(_FINE_X.T)
 
@@ -154,6 +160,8 @@ class TargetModel:
         self._unlearnt = 0  # confident frames since the filters last learnt
         self._candidates: Iterator[tuple[float, float]] | None = None
         self._prev_psr: float | None = None  # the last tracked frame's PSR (None: none since the last loss)
+        self._prev_colour: float | None = None  # and its colour score
+        self._fell_on: np.ndarray | None = None  # the frame of a loss on a one-frame fall (see _after_fall)
         self._seen = self.centre  # where the target was last seen (confident), the centre of re-detection's reach
         self._tentative: tuple[float, float] | None = None
         self._distractors: list[tuple[int, int]] = []
@@ -443,23 +451,30 @@ class TargetModel:
         return (psr / max(ref * self.cfg.psr_fall, 1e-6),
                 colour / max(self._colour_avg * self.cfg.psr_fall, 1e-6))
 
-    def _fall(self, psr: float) -> float:
-        """0..1: how far the PSR fell below `psr_drop` of the previous tracked frame's, in this one frame.
+    def _fall(self, psr: float, colour: float) -> float:
+        """The one-frame fall: this frame's PSR over the previous tracked frame's, times its colour score's
+        over the previous one's (capped at 1: colours that rise are no evidence either way); 1 when there
+        is no previous frame. Below `psr_drop` the target counts as hidden (see `step`).
 
         Why: the usual-level ratios alone cannot tell an occluder from blur.
         A blurred deer's PSR sinks to a fifth of its usual level over a few
         frames while its colours stay hers (right, confidence 0.22); an
-        occluder whose colours happen to match the singer's (0.87 of hers)
-        takes her PSR from 33 to 5 in a single frame and scored the same
-        (0.22, above `lost`, so the filters learnt it and never let go). The
-        previous PSR is capped at twice `psr_full`, so a still synthetic scene
-        (PSR 100) whose target starts to move does not count as a fall.
+        occluder arriving in front of a target changes the window in one
+        frame: its PSR falls to 0.27-0.29 of the last frame's (coke, singer1,
+        an occluder whose colours match theirs), or its PSR to 0.54 and its
+        colour score to 0.44 (tiger1). Right frames of the development
+        sequences fall to 0.40 at the lowest (deer, blur). The previous PSR is
+        capped at twice `psr_full`, so a still synthetic scene (PSR 100) whose
+        target starts to move does not count as a fall.
         """
-        prev = self._prev_psr
+        prev, prev_colour = self._prev_psr, self._prev_colour
         if prev is None or not math.isfinite(prev) or not math.isfinite(psr):
             return 1.0
-        ref = min(prev, 2.0 * self.cfg.psr_full) * self.cfg.psr_drop
-        return min(1.0, psr / ref) if ref > 1e-6 else 1.0
+        ref = min(prev, 2.0 * self.cfg.psr_full)
+        q = psr / ref if ref > 1e-6 else 1.0
+        if prev_colour is not None and prev_colour > 1e-6:
+            q *= min(1.0, colour / prev_colour)
+        return q
 
     def _note_confident(self, psr: float, colour: float, weight: float = 1.0) -> None:
         """The usual levels follow a confident frame, weighted by its confidence (0..1).
@@ -487,10 +502,13 @@ class TargetModel:
         if self.lost:
             return self._search(image, candidates)
         f = self._evaluate(image, self.centre)
-        f.confidence *= self._fall(f.psr)
-        self._prev_psr = f.psr
+        fell = self._fall(f.psr, f.colour) < self.cfg.psr_drop
+        if fell:  # hidden in one frame: lost, and re-locked only on the target's own level (see _search)
+            f.confidence = min(f.confidence, self.cfg.lost * 0.999)
+        self._prev_psr, self._prev_colour = f.psr, f.colour
         ratios = self._ratios(f.psr, f.colour)  # against the levels before this frame counts
-        self.centre = self._clamp(f.centre)
+        if not fell:  # else the target stays where it was last seen: the fallen peak is the occluder's
+            self.centre = self._clamp(f.centre)
         if f.confidence >= self.cfg.lost:
             self._seen = self.centre
             self._note_confident(f.psr, f.colour, f.confidence)
@@ -508,6 +526,7 @@ class TargetModel:
             self.lost_frames = 0
         else:
             self._lose()
+            self._fell_on = image.copy() if fell else None
         self.last = ModelStep(self.reported_box, self.centre, f.confidence, f.psr, f.colour, self.lost, *ratios,
                               f.peak)
         return self.last
@@ -591,7 +610,7 @@ class TargetModel:
     def _lose(self) -> None:
         self.lost = True
         self.lost_frames = 1
-        self._prev_psr = None
+        self._prev_psr = self._prev_colour = None
         self._candidates = self._search_centres()
         self._tentative = None
 
@@ -633,6 +652,8 @@ class TargetModel:
             conf = f.confidence if self._inside(at) >= _RELOCK_INSIDE else min(f.confidence, cfg.relock * 0.999)
             if not self._within_reach(at):
                 conf = min(conf, cfg.relock * 0.999)
+            if self._fell_on is not None:
+                conf = self._after_fall(image, c, f, conf)
             if best is None or conf > best[1]:
                 best = (at, conf, f.psr, f.colour, f.peak)
             if conf >= cfg.relock:
@@ -647,7 +668,8 @@ class TargetModel:
                 self.lost = False
                 self.lost_frames = 0
                 self._tentative = None
-                self._prev_psr = psr
+                self._prev_psr, self._prev_colour = psr, colour
+                self._fell_on = None
                 self._seen = new
                 self._rescale(image)
                 self._learn(image)
@@ -662,6 +684,36 @@ class TargetModel:
                               *self._ratios(psr, colour), peak)
         return self.last
 
+
+    def _after_fall(self, image: np.ndarray, c: tuple[float, float], f: "_Found", conf: float) -> float:
+        """A candidate's confidence while lost on a fall (see `_fall`): its PSR against the usual level
+        and whether its window still shows what it showed on the fall frame decide.
+
+        Why: the occluder itself, never learnt, still scores 0.4-0.5 of the
+        target's usual PSR and its colours can match the target's (real
+        sequences with a pasted occluder: coke 0.45, confidence above
+        `relock`), so the model re-locked on it; but a window whose object box
+        is the same pixels as on the frame the PSR fell is what hid the target,
+        not the target come back. A PSR of `recover` of the usual level is the
+        target whatever its colours: they may have changed while it was hidden
+        (singer1's stage lights: 0.38 of their usual score after 20 hidden
+        frames, PSR 0.71)."""
+        cfg = self.cfg
+        at = self._clamp(f.centre)
+        if self._inside(at) < _RELOCK_INSIDE or not self._within_reach(at):
+            return conf  # already held below `relock`
+        if self._ratios(f.psr, f.colour)[0] >= cfg.recover:
+            return max(conf, cfg.relock)
+        then = self._fell_on
+        if then is None or then.shape != image.shape:
+            return conf
+        (xa, ya, xb, yb), _ = self._object_box_at(*f.shift)
+        if xb - xa < 2 or yb - ya < 2:
+            return conf
+        old = self._window(then, c)[ya:yb, xa:xb].astype(np.int16)
+        now = f.patch[ya:yb, xa:xb].astype(np.int16)
+        same = float((np.abs(now - old).max(axis=2) <= _STILL_LEVELS).mean())
+        return min(conf, cfg.relock * 0.999) if same >= _STILL_SHARE else conf
 
     def _within_reach(self, at: tuple[float, float]) -> bool:
         """A re-detected candidate lies where the target can have gone since it was last seen: within

@@ -197,6 +197,60 @@ def test_an_occluder_of_the_targets_own_colours_is_lost_on_the_frame_its_psr_col
         assert st_.colour_ratio > 0.8  # the colours are the target's: the fall of the PSR is what says so
 
 
+def test_a_still_occluder_of_the_targets_colours_is_lost_on_every_hidden_frame_and_the_target_found_after():
+    """A still textured patch made of blocks of the target's own pixels (its colours, a texture of its
+    own) held in front of it for 15 frames: its PSR is a third of the target's, its colour score as
+    good as hers. The one-frame fall says lost, and the lost model does not re-lock on the patch (it
+    scores enough for `relock`, but its window is the same pixels as on the frame the PSR fell); when
+    the patch goes, the target is found again where it is. Before, the fall only scaled the confidence
+    (0.26, above `lost`): the patch was learnt and followed at a confidence climbing to 0.64."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 10):
+        assert not m.step(scene(100 + i, 120)).lost
+    for _ in range(5):
+        assert not m.step(scene(110, 120)).lost
+    cover = scene(110, 120)
+    rng = np.random.default_rng(3)
+    pix = cover[102:139, 92:129].reshape(-1, 3)
+    blocks = pix[rng.integers(0, len(pix), 10 * 10)].reshape(10, 10, 3)
+    cover[70:170, 60:160] = cv2.resize(blocks, (100, 100), interpolation=cv2.INTER_NEAREST)
+    for _ in range(15):
+        st_ = m.step(cover)
+        assert st_.lost and st_.confidence < cfg.lost
+        assert st_.colour_ratio > 0.9  # the colours are the target's
+    back = None
+    for i in range(3):
+        st_ = m.step(scene(112, 121))
+        if not st_.lost:
+            back = i
+            break
+    assert back is not None
+    for _ in range(3):
+        st_ = m.step(scene(112, 121))
+        assert not st_.lost and st_.confidence >= cfg.lost
+        assert math.dist(st_.centre, (112, 121)) < 37 / 3
+
+
+def test_a_lost_model_relocks_on_a_still_target_once_its_psr_is_back_even_with_its_colours_changed():
+    """After a loss on a fall, a candidate whose PSR is back to `recover` of the usual level is the
+    target even if its colours changed while it was hidden (stage lights): here the whole frame is
+    shown with its colour channels swapped when the occluder goes, so its colour score is low, and it
+    is re-locked on all the same (before, the colour score held the confidence below `relock`)."""
+    cfg = ModelConfig()
+    m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
+    for i in range(1, 10):
+        assert not m.step(scene(100 + i, 120)).lost
+    cover = scene(109, 120)
+    cover[70:170, 60:160] = textured(100, 100, seed=9)
+    assert m.step(cover).lost
+    relit = np.ascontiguousarray(scene(109, 120)[:, :, ::-1])  # orange turned blue: colours it never showed
+    states = [m.step(relit) for _ in range(4)]
+    back = next(s_ for s_ in states if not s_.lost)
+    assert back.colour_ratio < 0.5 and back.confidence >= cfg.relock
+    assert math.dist(back.centre, (109, 120)) < 37 / 3
+
+
 def test_box_stays_inside_the_image_when_the_target_leaves_it():
     m = TargetModel(ModelConfig(), scene(300, 120), Rect(282, 102, 37, 37))
     for i in range(1, 15):
