@@ -67,6 +67,10 @@ _FINE = np.arange(-4, 5) / 8.0  # sub-cell offsets at which the peak is refined
 # has most likely locked on something else, and the merged position is the better teacher). On the six
 # development sequences the two peaks are 0.12 cells apart at the median, 0.4 at the 99th percentile.
 _OWN_PEAK_CELLS = 1.0
+# The colour score's one-frame fall counts down to this share at most: light alone can cut it to a third in a
+# frame (a one-coloured ball under drifting light crossing histogram bins, its PSR 0.77 of the last frame's),
+# so a colour fall alone cannot say hidden; with the PSR's fall it does (tiger1's occluder: PSR 0.54, colour 0.44)
+_COLOUR_FALL_FLOOR = 0.5
 # A candidate window's object box counts as still the occluder when this share of its pixels is within this
 # many grey levels (every channel) of the frame the PSR fell on (JPEG noise on a still real scene: a few levels)
 _STILL_LEVELS = 10
@@ -453,8 +457,8 @@ class TargetModel:
 
     def _fall(self, psr: float, colour: float) -> float:
         """The one-frame fall: this frame's PSR over the previous tracked frame's, times its colour score's
-        over the previous one's (capped at 1: colours that rise are no evidence either way); 1 when there
-        is no previous frame. Below `psr_drop` the target counts as hidden (see `step`).
+        over the previous one's (capped at 1: colours that rise are no evidence either way; floored at
+        `_COLOUR_FALL_FLOOR`: light changes colours too); 1 when there is no previous frame. Below `psr_drop` the target counts as hidden (see `step`).
 
         Why: the usual-level ratios alone cannot tell an occluder from blur.
         A blurred deer's PSR sinks to a fifth of its usual level over a few
@@ -473,7 +477,7 @@ class TargetModel:
         ref = min(prev, 2.0 * self.cfg.psr_full)
         q = psr / ref if ref > 1e-6 else 1.0
         if prev_colour is not None and prev_colour > 1e-6:
-            q *= min(1.0, colour / prev_colour)
+            q *= min(1.0, max(_COLOUR_FALL_FLOOR, colour / prev_colour))
         return q
 
     def _note_confident(self, psr: float, colour: float, weight: float = 1.0) -> None:
