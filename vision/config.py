@@ -159,8 +159,9 @@ class ModelConfig:
                            "says the target is hidden: lost at once. An occluder arrives in one frame, blur and turns "
                            "take several (real sequences: right frames fall to 0.40 at most, a pasted occluder's "
                            "first frame to 0.16-0.29)")
-    recover: float = spec(0.6, gt=0.0, le=1.0, doc="after a loss on such a fall, a re-detected candidate also needs "
-                          "this share of the usual PSR (the occluder itself, never learnt, scores 0.4-0.5)")
+    recover: float = spec(0.6, gt=0.0, le=1.0, doc="after a loss on such a fall, a re-detected candidate that is not "
+                          "still the fall frame's pixels re-locks with this share of the usual PSR even when its "
+                          "colours changed (the occluder itself, never learnt, scores 0.4-0.5)")
     confidence_rate: float = spec(0.05, gt=0.0, le=1.0, doc="rate at which the usual PSR and colour levels follow "
                                   "the confident frames")
     lost: float = spec(0.18, ge=0.0, le=1.0, doc="confidence below which the target is lost (one default for all "

@@ -75,6 +75,9 @@ _COLOUR_FALL_FLOOR = 0.5
 # many grey levels (every channel) of the frame the PSR fell on (JPEG noise on a still real scene: a few levels)
 _STILL_LEVELS = 10
 _STILL_SHARE = 0.5
+# A candidate re-locked on by its PSR alone (`recover`) must still show some of the target's colours: singer1
+# came out at 0.14-0.38 of her usual colour score; an empty rendered background scores 0.02-0.03 at a PSR of 0.73
+_RECOVER_COLOUR = 0.1
 _FINE_X = np.ascontiguousarray(np.broadcast_to(_FINE[None, :], (_FINE.size, _FINE.size)), dtype=np.float32)
 _FINE_Y = np.ascontiguousarray(_FINE_X.T)
 
@@ -698,26 +701,26 @@ class TargetModel:
         sequences with a pasted occluder: coke 0.45, confidence above
         `relock`), so the model re-locked on it; but a window whose object box
         is the same pixels as on the frame the PSR fell is what hid the target,
-        not the target come back. A PSR of `recover` of the usual level is the
-        target whatever its colours: they may have changed while it was hidden
-        (singer1's stage lights: 0.38 of their usual score after 20 hidden
+        not the target come back, whatever its PSR. A PSR of `recover` of the
+        usual level is the target with some of its colours
+        (`_RECOVER_COLOUR`): they may have changed while it was hidden
+        (singer1's stage lights: 0.14-0.38 of their usual score after 20 hidden
         frames, PSR 0.71)."""
         cfg = self.cfg
         at = self._clamp(f.centre)
         if self._inside(at) < _RELOCK_INSIDE or not self._within_reach(at):
             return conf  # already held below `relock`
-        if self._ratios(f.psr, f.colour)[0] >= cfg.recover:
-            return max(conf, cfg.relock)
         then = self._fell_on
-        if then is None or then.shape != image.shape:
-            return conf
         (xa, ya, xb, yb), _ = self._object_box_at(*f.shift)
-        if xb - xa < 2 or yb - ya < 2:
-            return conf
-        old = self._window(then, c)[ya:yb, xa:xb].astype(np.int16)
-        now = f.patch[ya:yb, xa:xb].astype(np.int16)
-        same = float((np.abs(now - old).max(axis=2) <= _STILL_LEVELS).mean())
-        return min(conf, cfg.relock * 0.999) if same >= _STILL_SHARE else conf
+        if then is not None and then.shape == image.shape and xb - xa >= 2 and yb - ya >= 2:
+            old = self._window(then, c)[ya:yb, xa:xb].astype(np.int16)
+            now = f.patch[ya:yb, xa:xb].astype(np.int16)
+            if float((np.abs(now - old).max(axis=2) <= _STILL_LEVELS).mean()) >= _STILL_SHARE:
+                return min(conf, cfg.relock * 0.999)
+        q_psr, q_col = self._ratios(f.psr, f.colour)
+        if q_psr >= cfg.recover and q_col >= _RECOVER_COLOUR:
+            return max(conf, cfg.relock)
+        return conf
 
     def _within_reach(self, at: tuple[float, float]) -> bool:
         """A re-detected candidate lies where the target can have gone since it was last seen: within
