@@ -44,6 +44,7 @@ nav:
       - MAVLink PWM: readme/mavlink-pwm.md
   - Simulation:
       - Simulated worlds: readme/worlds.md
+      - The simulated camera: readme/camera-model.md
   - Vision and behaviour:
       - Finding the target: readme/vision-detection.md
       - Tracking and robot track: readme/vision-tracking.md
