@@ -141,14 +141,9 @@ def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocki
     for _ in range(2):
         m.step(room())
     assert m.lost
-    relocked_at = None
     # the target is back far from where it was lost (219 px, 5.9 of its sides); the search widens to it,
     # and the reach (`reach` sides per lost frame) lets it re-lock there after about 59 lost frames
-    for i in range(150):
-        st_ = m.step(scene(250, 180))
-        if not st_.lost:
-            relocked_at = i
-            break
+    relocked_at = _frames_to_relock(m, scene(250, 180), 150)
     assert relocked_at is not None and relocked_at >= 1  # verified on a second frame first
     assert math.dist(m.centre, (250, 180)) < 4.0
 
@@ -176,11 +171,17 @@ def test_lost_model_does_not_relock_on_a_look_alike_beyond_its_reach_but_on_the_
     assert not st_.lost and math.dist(m.centre, (72, 62)) < 4.0
 
 
-def test_an_occluder_of_the_targets_own_colours_is_lost_on_the_frame_its_psr_collapses():
-    """A patch of the target's own pixels, shuffled (all its colours, none of its shape), in front of it:
-    the colour score stays the target's, the PSR falls to a fifth in one frame. The fall alone puts the
-    frame below `lost` (`psr_drop`), so the patch is never learnt; by the usual levels alone it scored
-    0.21, above `lost`, and was learnt and followed with a rising confidence."""
+def _frames_to_relock(m: TargetModel, frame: np.ndarray, most: int) -> int | None:
+    """Lost frames the model takes on `frame`, shown again and again, before it re-locks (None: not in `most`)."""
+    for i in range(most):
+        if not m.step(frame).lost:
+            return i
+    return None
+
+
+def _settled_with_its_pixels() -> tuple[ModelConfig, TargetModel, np.ndarray, np.ndarray, np.random.Generator]:
+    """A model that followed the target 10 frames then held it still 5, the frame, the target's own pixels
+    (the occluder tests' material) and the generator that shuffles them."""
     cfg = ModelConfig()
     m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
     for i in range(1, 10):
@@ -188,8 +189,15 @@ def test_an_occluder_of_the_targets_own_colours_is_lost_on_the_frame_its_psr_col
     for _ in range(5):
         assert not m.step(scene(110, 120)).lost
     cover = scene(110, 120)
-    rng = np.random.default_rng(3)
-    pix = cover[102:139, 92:129].reshape(-1, 3)
+    return cfg, m, cover, cover[102:139, 92:129].reshape(-1, 3), np.random.default_rng(3)
+
+
+def test_an_occluder_of_the_targets_own_colours_is_lost_on_the_frame_its_psr_collapses():
+    """A patch of the target's own pixels, shuffled (all its colours, none of its shape), in front of it:
+    the colour score stays the target's, the PSR falls to a fifth in one frame. The fall alone puts the
+    frame below `lost` (`psr_drop`), so the patch is never learnt; by the usual levels alone it scored
+    0.21, above `lost`, and was learnt and followed with a rising confidence."""
+    cfg, m, cover, pix, rng = _settled_with_its_pixels()
     cover[70:170, 60:160] = pix[rng.integers(0, len(pix), 100 * 100)].reshape(100, 100, 3)
     for _ in range(3):
         st_ = m.step(cover)
@@ -204,27 +212,14 @@ def test_a_still_occluder_of_the_targets_colours_is_lost_on_every_hidden_frame_a
     scores enough for `relock`, but its window is the same pixels as on the frame the PSR fell); when
     the patch goes, the target is found again where it is. Before, the fall only scaled the confidence
     (0.26, above `lost`): the patch was learnt and followed at a confidence climbing to 0.64."""
-    cfg = ModelConfig()
-    m = TargetModel(cfg, scene(100, 120), Rect(82, 102, 37, 37))
-    for i in range(1, 10):
-        assert not m.step(scene(100 + i, 120)).lost
-    for _ in range(5):
-        assert not m.step(scene(110, 120)).lost
-    cover = scene(110, 120)
-    rng = np.random.default_rng(3)
-    pix = cover[102:139, 92:129].reshape(-1, 3)
+    cfg, m, cover, pix, rng = _settled_with_its_pixels()
     blocks = pix[rng.integers(0, len(pix), 10 * 10)].reshape(10, 10, 3)
     cover[70:170, 60:160] = cv2.resize(blocks, (100, 100), interpolation=cv2.INTER_NEAREST)
     for _ in range(15):
         st_ = m.step(cover)
         assert st_.lost and st_.confidence < cfg.lost
         assert st_.colour_ratio > 0.9  # the colours are the target's
-    back = None
-    for i in range(3):
-        st_ = m.step(scene(112, 121))
-        if not st_.lost:
-            back = i
-            break
+    back = _frames_to_relock(m, scene(112, 121), 3)
     assert back is not None
     for _ in range(3):
         st_ = m.step(scene(112, 121))
