@@ -91,10 +91,17 @@ def test_visible_heights_give_back_the_heights_the_rows_were_made_from(rng, z0, 
     # a sub-pixel box (Rect is integer): compare against rows rounded the same way
     b = Rect(int(math.floor(top)), int(math.floor(top)), 10, max(1, int(round(bottom - math.floor(top)))))
     low, high = visible_heights(b, rng, CAM, LENS, tilt)
-    px = rng / CAM.fy * 1.2  # about one pixel's height at that range, allowing for the tilt
-    assert high == pytest.approx(z1, abs=px + 1e-6)
-    assert low == pytest.approx(z0, abs=2 * px + 1e-6)
-    assert height_consistent(b, rng, CAM, LENS, tilt, (z0, z1), 0.0)
+    def row_height(z: float) -> float:
+        """Metres of height one image row spans at height z and this range: rng sec^2(elevation) over
+        fy sec^2(elevation - tilt), so a row far off the axis near the camera spans more than rng / fy."""
+        up = (z - LENS) / rng
+        off = math.tan(math.atan(up) - tilt)
+        return rng * (1.0 + up * up) / (CAM.fy * (1.0 + off * off))
+
+    top_px, bottom_px = row_height(z1), row_height(z0)  # the top row is floored, the height rounded
+    assert high == pytest.approx(z1, abs=1.05 * top_px + 1e-6)
+    assert low == pytest.approx(z0, abs=2.1 * bottom_px + 1e-6)
+    assert height_consistent(b, rng, CAM, LENS, tilt, (z0, z1), 2.1 * max(top_px, bottom_px))
     assert not height_consistent(b, rng, CAM, LENS, tilt, (z1 + 0.5, z1 + 1.0), 0.1) or b.y <= 0
 
 
