@@ -133,7 +133,8 @@ def test_model_follows_a_moving_target_with_its_own_box_and_says_lost_when_it_is
     assert min(confs) < ModelConfig().lost and m.lost
 
 
-def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocking():
+def _lost_after_following() -> tuple[ModelConfig, TargetModel]:
+    """A model that followed the target 7 frames near (60, 60) and lost it when it left the room empty."""
     cfg = ModelConfig()
     m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
     for i in range(1, 8):
@@ -141,6 +142,11 @@ def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocki
     for _ in range(2):
         m.step(room())
     assert m.lost
+    return cfg, m
+
+
+def test_lost_model_finds_the_target_again_elsewhere_and_verifies_before_relocking():
+    cfg, m = _lost_after_following()
     # the target is back far from where it was lost (219 px, 5.9 of its sides); the search widens to it,
     # and the reach (`reach` sides per lost frame) lets it re-lock there after about 59 lost frames
     relocked_at = _frames_to_relock(m, scene(250, 180), 150)
@@ -152,13 +158,7 @@ def test_lost_model_does_not_relock_on_a_look_alike_beyond_its_reach_but_on_the_
     """While lost, a look-alike (here the target itself) far from where the target was last seen is not
     re-locked on before the target can have got there (`reach` of its larger side per lost frame); the
     target coming back out from behind the occluder, near where it went, is re-locked on at once."""
-    cfg = ModelConfig()
-    m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
-    for i in range(1, 8):
-        m.step(scene(60 + i, 60))
-    for _ in range(2):
-        m.step(room())
-    assert m.lost
+    cfg, m = _lost_after_following()
     for _ in range(20):  # 219 px away: 5.9 sides, out of reach for the first 59 lost frames
         st_ = m.step(scene(250, 180))
         assert st_.lost and st_.confidence < cfg.lost
@@ -355,13 +355,7 @@ def test_an_occluder_of_colours_the_target_never_showed_is_lost_at_once():
 def test_lost_model_does_not_relock_on_a_candidate_mostly_beyond_the_frame_edge():
     """While lost, a candidate whose box lies half outside the image is not re-locked on (its window
     there is replicated border pixels, which look-alikes match well); the same target wholly in view is."""
-    cfg = ModelConfig()
-    m = TargetModel(cfg, scene(60, 60), Rect(42, 42, 37, 37))
-    for i in range(1, 8):
-        m.step(scene(60 + i, 60))
-    for _ in range(2):
-        m.step(room())
-    assert m.lost
+    cfg, m = _lost_after_following()
     for _ in range(100):  # the ball half out of the right edge (its centre 4 px inside; in reach after 69)
         st_ = m.step(scene(316, 120))
         assert st_.lost and st_.confidence < cfg.lost
