@@ -289,7 +289,7 @@ class Pipeline:
         followed = self.attention.choose(self.tracks, t)
         if self.cfg.model.enabled and followed is not None and followed != self._model_id:
             tr = next(tr for tr in self.tracks if tr.id == followed)
-            if tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames:
+            if _on_own_blob(tr, t):
                 h, w = image_bgr.shape[:2]
                 self._attach_model(tr, image_bgr, tr.box.clip(w, h))
         if self._hue is not None and self._hue.enabled and not skip:
@@ -324,7 +324,7 @@ class Pipeline:
         alive = set()
         for tr in self.tracks:
             alive.add(tr.id)
-            if not (tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames):
+            if not _on_own_blob(tr, t):
                 continue
             ok = height_consistent(tr.detection.box, self._distance(tr, depth), self.camera, self.lens_height,
                                    tilt, span, tgt.height_margin)
@@ -349,7 +349,7 @@ class Pipeline:
         assert self._hue is not None
         tr = next((x for x in self.tracks if x.id == followed), None) if followed is not None else None
         box = None
-        if tr is not None and tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames \
+        if tr is not None and _on_own_blob(tr, t) \
                 and tr.hits >= _HUE_HITS and (step is None or (not step.lost and step.confidence >= self.cfg.model.relock)):
             box = tr.detection.box
         if self._hue.update(image_bgr, box):
@@ -484,7 +484,7 @@ class Pipeline:
         model is learnt afresh on the next whole blob.
         """
         assert self.model is not None
-        own = tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames
+        own = _on_own_blob(tr, t)
         if own and tr.detection.area >= _WHOLE * self._reference_area(tr):
             if self.model.lost or (self._model_cut and not self._cut(tr.detection.box)):
                 # (learnt on the sliver the frame's edge showed: the whole target is in view now)
@@ -534,7 +534,7 @@ class Pipeline:
                 continue  # a fragment of a tracked target, not a new one
             self._new_track(d, t, image_bgr)
         for tr in tracks:  # (a filter would learn the twin's look from a merged blob)
-            if isinstance(tr, MosseTrack) and tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames:
+            if isinstance(tr, MosseTrack) and _on_own_blob(tr, t):
                 tr.filter.learn(image_bgr, tr.centroid, (tr.box.w, tr.box.h))
 
     def _swallowed(self, d: Detection, tr: Track) -> bool:
@@ -655,6 +655,12 @@ def _coast(tr: Track, host: Detection, t: float) -> None:
 def _overlap(a: Rect, b: Rect) -> int:
     """Pixels two boxes share."""
     return max(0, min(a.x + a.w, b.x + b.w) - max(a.x, b.x)) * max(0, min(a.y + a.h, b.y + b.h) - max(a.y, b.y))
+
+
+def _on_own_blob(tr: Track, t: float) -> bool:
+    """Seen this frame (`t`) on a blob of its own: not coasted, not hidden in a merge or behind an occluder,
+    so what its detection says is about its target alone."""
+    return tr.seen_now and tr.last_seen == t and not tr.search.occluded_frames
 
 
 def _inside(p: tuple[float, float], box: Rect) -> bool:
